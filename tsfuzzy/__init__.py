@@ -14,9 +14,10 @@ simulation  closed-loop simulation with the exact algebraic loop of L(hdot)
 doa         the domain-of-attraction estimate Omega*(1) and the audit of local designs
 search      systematic searches of the design parameters (alpha, phi, mu)
 solvers     the same conditions posed for another cvxpy solver (a second opinion)
+verdicts    the verdict words of the book's claims, from their evidence
 """
 
-from . import doa, examples, lmis, local, plots, regions, search, simulation, solvers
+from . import doa, examples, lmis, local, plots, regions, search, simulation, solvers, verdicts
 from .designs import (
     DecreaseCheck,
     Design,
@@ -56,4 +57,5 @@ __all__ = [
     "simulation",
     "solvers",
     "symmetric_vertex_count",
+    "verdicts",
 ]

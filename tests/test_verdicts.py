@@ -1,0 +1,30 @@
+"""Tests of :mod:`tsfuzzy.verdicts`: every branch of the verdict helper is reachable."""
+
+import numpy as np
+import pytest
+
+from tsfuzzy import verdicts
+
+
+@pytest.mark.parametrize(
+    "holds,difference,word",
+    [
+        (True, False, "reproduced"),
+        (True, True, "reproduced with a difference"),
+        (False, False, "not reproduced"),
+        (False, True, "not reproduced"),
+        (np.bool_(True), False, "reproduced"),
+        (np.float64(1.0) < 0, False, "not reproduced"),
+    ],
+)
+def test_words(holds, difference, word):
+    assert verdicts.verdict(holds, difference=difference) == word
+    assert word in verdicts.VERDICTS
+
+
+@pytest.mark.parametrize("bad", [1, 0.0, "yes", None, np.array([True])])
+def test_non_bool_is_rejected(bad):
+    with pytest.raises(TypeError, match="holds"):
+        verdicts.verdict(bad)
+    with pytest.raises(TypeError, match="difference"):
+        verdicts.verdict(True, difference=bad)
