@@ -60,11 +60,13 @@ __all__ = [
 EPS = 1e-6
 #: Tolerance on the non-strict families (omega1, Q, X, lyapQF) in the numpy certificate.
 FAMILY_TOL = 1e-7
-#: Clarabel options used unless ``solver_options`` overrides them. With ``log det`` the
-#: interior-point iterations stall near a duality gap of 1e-6 on the paper's example
-#: (Clarabel's default 1e-8 then ends "almost solved"); feasibility never rests on the
-#: status anyway, only on the numpy certificate.
-SOLVER_DEFAULTS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6}
+#: Clarabel options used unless ``solver_options`` overrides them (Clarabel's default
+#: tolerances, 1e-8). With the scaled blocks of :func:`design_local` and a step of at most
+#: 0.95 of the way to the cone boundary (Clarabel's default 0.99 lets the dual residual
+#: jump back up near a gap of 1e-9, ending "almost solved"), the paper's examples end
+#: ``optimal``. Feasibility never rests on the status anyway, only on the numpy
+#: certificate.
+SOLVER_DEFAULTS = {"max_step_fraction": 0.95}
 #: The LMI families of Theorem 3, in the order the paper lists them.
 FAMILIES = ("theo_suff", "omega1", "Q", "X", "lyapQF")
 
@@ -580,8 +582,20 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     for _, G in theo:
         constraints.append(sym(G) << -eps * np.eye(G.shape[0]))
     fams = local_blocks(V, A, B, alpha, phi, mu, xbar, zeta, vertices, cp.bmat)
+    # The same blocks at zero variables: their constant corners (-xbar_k^2 in omega1,
+    # -(mu_v phi_v)^2 in Q, -(1 - mu_v)^2 in X). The congruence diag(I, 1/sqrt(|corner|))
+    # scales each corner to -1 without changing the condition G <= 0; it brings the
+    # entries of the blocks to one order of magnitude, which Clarabel needs to reach its
+    # default accuracy. lyapQF has no constant corner and is posed as it is.
+    zero = {k: ([np.zeros(x.shape) for x in val] if isinstance(val, list)
+                else np.zeros(val.shape)) for k, val in V.items()}
+    corners = local_blocks(zero, A, B, alpha, phi, mu, xbar, zeta, vertices, np.block)
     for fam in ("omega1", "Q", "X", "lyapQF"):
-        for _, G in fams[fam]:
+        for (_, G), (_, G0) in zip(fams[fam], corners[fam]):
+            if fam != "lyapQF":
+                D = np.eye(G0.shape[0])
+                D[-1, -1] = 1.0 / np.sqrt(-G0[-1, -1])
+                G = D @ G @ D
             constraints.append(sym(G) << 0)
     problem = cp.Problem(cp.Maximize(cp.log_det(Hv)), constraints)
 
