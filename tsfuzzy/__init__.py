@@ -27,6 +27,7 @@ from .designs import (
     design_global,
     design_quadratic,
     evaluate_blocks,
+    problem_cache_info,
 )
 from .local import LocalDesign, design_local
 from .models import TSModel
@@ -52,6 +53,7 @@ __all__ = [
     "lmis",
     "local",
     "plots",
+    "problem_cache_info",
     "regions",
     "search",
     "simulation",

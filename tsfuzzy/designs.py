@@ -48,6 +48,7 @@ __all__ = [
     "design_global",
     "design_quadratic",
     "evaluate_blocks",
+    "problem_cache_info",
 ]
 
 MARGIN_TOL = 1e-9
@@ -399,15 +400,18 @@ def _make_variables(specs: list[lmis.VariableSpec], make: Callable) -> dict:
 
 _cache: OrderedDict[tuple, _Compiled] = OrderedDict()
 _cache_lock = threading.Lock()
+_cache_counts = {"compiled": 0, "reused": 0}
 
 
 def _compiled(key: tuple, build: Callable[[], _Compiled]) -> _Compiled:
     with _cache_lock:
         if key in _cache:
             _cache.move_to_end(key)
+            _cache_counts["reused"] += 1
             return _cache[key]
     prob = build()
     with _cache_lock:
+        _cache_counts["compiled"] += 1
         _cache[key] = prob
         while len(_cache) > _CACHE_SIZE:
             _cache.popitem(last=False)
@@ -426,6 +430,36 @@ def clear_problem_cache() -> None:
     """
     with _cache_lock:
         _cache.clear()
+        _cache_counts.update(compiled=0, reused=0)
+
+
+def problem_cache_info() -> dict[str, int]:
+    """What this process's cache of compiled problems holds and has done.
+
+    The designs of this module compile one cvxpy problem per structure (method, sizes
+    and derivative vertices) and re-solve it for new model data. The cache lives in each
+    process: on a process pool or a Dask cluster every worker has its own, so
+    ``client.run(tsf.problem_cache_info)`` shows how often each worker compiled.
+
+    Returns
+    -------
+    dict of str to int
+        ``"compiled"``: problems compiled, ``"reused"``: designs that found their problem
+        already compiled, both since the start of the process or the last
+        :func:`clear_problem_cache`; ``"size"``: problems held now.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> tsf.clear_problem_cache()
+    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> [tsf.design_quadratic(model).feasible for _ in range(3)]
+    [True, True, True]
+    >>> tsf.problem_cache_info()
+    {'compiled': 1, 'reused': 2, 'size': 1}
+    """
+    with _cache_lock:
+        return {**_cache_counts, "size": len(_cache)}
 
 
 # -- solving and certifying -------------------------------------------------------------
