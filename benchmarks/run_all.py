@@ -3,7 +3,9 @@
 Runs, in this order: ``sweep.py`` (wall time against Clarabel time of one design),
 ``parallel_sweep.py`` (the stabilization grid serially and on two processes),
 ``scaling.py`` (``design_global`` as r and n grow, and ``derivative_vertices`` up to
-r = 12) and ``book_build.py`` (the book build and the nbval suite from a clean checkout).
+r = 12), ``distributed_sweep.py`` (the same grid on a Dask LocalCluster of two workers,
+recorded as "distributed") and ``book_build.py`` (the book build and the nbval suite
+from a clean checkout).
 Each prints its figures as it finishes. The JSON file also records the machine, the
 versions of Python, numpy, cvxpy and Clarabel, and the date; the book's "Benchmarks" page
 shows it.
@@ -35,11 +37,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import book_build
+import distributed_sweep
 import parallel_sweep
 import scaling
 import sweep
 
-NAMES = ("sweep", "parallel_sweep", "scaling", "book_build")
+NAMES = ("sweep", "parallel_sweep", "scaling", "distributed", "book_build")
 
 
 def package_state(folder: Path) -> str:
@@ -109,6 +112,7 @@ def main() -> None:
     steps = [("sweep", sweep.run, sweep.report),
              ("parallel_sweep", parallel_sweep.run, parallel_sweep.report),
              ("scaling", scaling.run, scaling.report),
+             ("distributed", distributed_sweep.run, distributed_sweep.report),
              ("book_build", book_build.run, book_build.report)]
     if args.skip_book:
         steps = steps[:-1]

@@ -424,6 +424,20 @@ def test_resolve_with_new_alpha_and_phi_uses_new_values():
     assert not np.isclose(first.objective, second.objective, rtol=1e-3)
 
 
+def test_problem_cache_info_counts_compilations_and_reuses():
+    p1 = tsf.examples.stabilization_example(0.0, 1.0)
+    p2 = tsf.examples.stabilization_example(5.0, 1.25)
+    tsf.clear_problem_cache()
+    assert tsf.problem_cache_info() == {"compiled": 0, "reused": 0, "size": 0}
+    tsf.design_global(p1, ALPHA, PHI)
+    tsf.design_global(p2, ALPHA, PHI)  # same structure
+    tsf.design_global(p2, ALPHA, 0.5)  # other derivative vertices: another structure
+    tsf.design_quadratic(p1)
+    assert tsf.problem_cache_info() == {"compiled": 3, "reused": 1, "size": 3}
+    tsf.clear_problem_cache()
+    assert tsf.problem_cache_info() == {"compiled": 0, "reused": 0, "size": 0}
+
+
 # -- solver failures ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("max_iter", [0, 1])
