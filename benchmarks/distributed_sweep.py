@@ -82,6 +82,9 @@ def run(side: int = 21, workers: int = 2) -> dict:
     counts = [info[w] for w in sorted(info)]
 
     equal = _same(serial.feasible, dist.feasible) and _same(serial.certified, dist.certified)
+    differing = sum(int(np.sum((serial.feasible[m] != dist.feasible[m])
+                               | (serial.certified[m] != dist.certified[m])))
+                    for m in regions.METHODS)
     n_structures = len(regions.METHODS)
     return {
         "grid": f"{side} x {side}",
@@ -99,6 +102,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
         "speedup": serial_s / dist_s,
         "speedup_with_start": serial_s / (start_s + dist_s),
         "grids_equal": bool(equal),
+        "differing_designs": differing,
         "max_margin_difference": _largest_difference(serial.margin, dist.margin),
         "max_decrease_difference": _largest_difference(serial.max_decrease,
                                                        dist.max_decrease),
@@ -125,7 +129,8 @@ def report(res: dict) -> None:
     print(f"  sweep on the running cluster:          {res['distributed_s']:7.2f} s")
     print(f"speed-up on the running cluster:         {res['speedup']:7.2f}")
     print(f"speed-up with the start-up included:     {res['speedup_with_start']:7.2f}")
-    print(f"grids identical (feasible, certified): {res['grids_equal']}; largest "
+    print(f"grids identical (feasible, certified): {res['grids_equal']} "
+          f"({res['differing_designs']} of {res['designs']} designs differ); largest "
           f"difference: margin {res['max_margin_difference']:.1e}, max decrease "
           f"{res['max_decrease_difference']:.1e}")
     print(f"compilations: serial {res['serial_compiles']} (for {res['structures']} problem "

@@ -7,8 +7,9 @@ A :class:`~distributed.LocalCluster` with two worker processes (one thread each,
   certificates identical, margins equal to round-off), and every worker compiles each
   problem structure at most once (:func:`tsfuzzy.problem_cache_info`, read on every
   worker with ``client.run``), however many designs it solves;
-* :func:`tsfuzzy.regions.frontier` and :func:`tsfuzzy.search.best_alpha` give the serial
-  answers.
+* :func:`tsfuzzy.regions.frontier` (with a lambda family, which Dask's cloudpickle sends
+  and the standard library's pickle would not) and :func:`tsfuzzy.search.best_alpha` give
+  the serial answers.
 
 The module is skipped only when ``distributed`` is not installed (it is an optional extra,
 ``pip install tsfuzzy[distributed]``). The cluster is shut down when the module's tests
@@ -76,8 +77,10 @@ def test_grid_on_the_cluster_is_the_serial_grid(client):
 def test_frontier_on_the_cluster_is_the_serial_frontier(client):
     kw = {"tol": 1e-2, "n_samples": 20}
     serial = regions.frontier(FAMILY, [0.0, 10.0], ["nullsum", "global"], **kw)
-    dist = regions.frontier(FAMILY, [0.0, 10.0], ["nullsum", "global"], **kw,
-                            executor=client.get_executor())
+    # Dask pickles tasks with cloudpickle: a lambda family, which a ProcessPoolExecutor
+    # cannot send, reaches the workers
+    dist = regions.frontier(lambda a, b: FAMILY(a, b), [0.0, 10.0], ["nullsum", "global"],
+                            **kw, executor=client.get_executor())
     assert dist.n_designs == serial.n_designs
     for m in ("nullsum", "global"):
         np.testing.assert_array_equal(dist.status[m], serial.status[m])

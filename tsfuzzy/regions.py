@@ -13,7 +13,10 @@ computes
 Both take an optional ``executor`` (any :class:`concurrent.futures.Executor`); the work is
 split into one task per (method, ``a``) and mapped over it. With a
 :class:`~concurrent.futures.ProcessPoolExecutor` the family must be picklable (a
-module-level function, not a lambda).
+module-level function, not a lambda). Past one machine, the executor of a Dask cluster,
+``dask.distributed.Client(address).get_executor()``, works the same way (the optional
+extra ``tsfuzzy[distributed]``); Dask pickles tasks with cloudpickle, so a lambda works
+there, and each worker process compiles each problem structure once.
 
 The method names are those of :attr:`tsfuzzy.Design.method`:
 
