@@ -17,6 +17,7 @@ parts:
       - file: book/report
       - file: book/errata
       - file: book/benchmarks
+      - file: book/distributed
   - caption: Beyond the paper
     chapters:
       - file: chapters/07-beyond-the-paper
