@@ -438,8 +438,9 @@ def problem_cache_info() -> dict[str, int]:
 
     The designs of this module compile one cvxpy problem per structure (method, sizes
     and derivative vertices) and re-solve it for new model data. The cache lives in each
-    process: on a process pool or a Dask cluster every worker has its own, so
-    ``client.run(tsf.problem_cache_info)`` shows how often each worker compiled.
+    process: on a process pool or a Dask cluster every worker has its own (a forked worker
+    starts with a copy of its parent's), so ``client.run(tsf.problem_cache_info)`` shows
+    how often each worker of a Dask cluster compiled.
 
     Returns
     -------
