@@ -19,6 +19,10 @@ Compilations: :func:`tsfuzzy.problem_cache_info`, read on every worker with
 compiled one. One structure per method (the grid has one ``phi``) means at most four
 compilations per worker, however many of the tasks it ran.
 
+CPU time: the process time of the serial run, and of each worker process during the
+distributed sweep (``client.run(time.process_time)`` before and after). Unlike the wall
+times, these hardly change when other work shares the machine.
+
 Run:  .venv/bin/python benchmarks/distributed_sweep.py [--side N] [--workers W]
 """
 
@@ -62,9 +66,9 @@ def run(side: int = 21, workers: int = 2) -> dict:
     kw = {"alpha": ALPHA, "phi": PHI, "certify": True}
 
     tsf.clear_problem_cache()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     serial = regions.feasibility_grid(family, a, b, regions.METHODS, **kw)
-    serial_s = time.perf_counter() - t0
+    serial_s, serial_cpu = time.perf_counter() - t0, time.process_time() - c0
     serial_compiles = tsf.problem_cache_info()["compiled"]
 
     t0 = time.perf_counter()
@@ -74,12 +78,15 @@ def run(side: int = 21, workers: int = 2) -> dict:
         client.wait_for_workers(workers)
         client.run(tsf.clear_problem_cache)  # imports tsfuzzy on every worker
         start_s = time.perf_counter() - t0
+        cpu0 = client.run(time.process_time)
         t0 = time.perf_counter()
         dist = regions.feasibility_grid(family, a, b, regions.METHODS,
                                         executor=client.get_executor(), **kw)
         dist_s = time.perf_counter() - t0
+        cpu1 = client.run(time.process_time)
         info = client.run(tsf.problem_cache_info)
     counts = [info[w] for w in sorted(info)]
+    worker_cpu = [cpu1[w] - cpu0[w] for w in sorted(info)]
 
     equal = _same(serial.feasible, dist.feasible) and _same(serial.certified, dist.certified)
     differing = sum(int(np.sum((serial.feasible[m] != dist.feasible[m])
@@ -101,6 +108,8 @@ def run(side: int = 21, workers: int = 2) -> dict:
         "distributed_s": dist_s,
         "speedup": serial_s / dist_s,
         "speedup_with_start": serial_s / (start_s + dist_s),
+        "serial_cpu_s": serial_cpu,
+        "worker_cpu_s": worker_cpu,
         "grids_equal": bool(equal),
         "differing_designs": differing,
         "max_margin_difference": _largest_difference(serial.margin, dist.margin),
@@ -129,6 +138,8 @@ def report(res: dict) -> None:
     print(f"  sweep on the running cluster:          {res['distributed_s']:7.2f} s")
     print(f"speed-up on the running cluster:         {res['speedup']:7.2f}")
     print(f"speed-up with the start-up included:     {res['speedup_with_start']:7.2f}")
+    print(f"CPU time: serial {res['serial_cpu_s']:.1f} s; workers during the sweep "
+          f"{[round(c, 1) for c in res['worker_cpu_s']]} s")
     print(f"grids identical (feasible, certified): {res['grids_equal']} "
           f"({res['differing_designs']} of {res['designs']} designs differ); largest "
           f"difference: margin {res['max_margin_difference']:.1e}, max decrease "
