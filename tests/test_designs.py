@@ -457,3 +457,67 @@ def test_solver_error_does_not_poison_the_cache():
     assert bad.status == "solver_error"
     good = tsf.design_global(model, ALPHA, PHI)
     assert good.feasible, good.message
+
+
+FAMILY = tsf.examples.stabilization_example
+
+
+# -- solver=: a second solver through the same pipeline ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("method", tsf.regions.METHODS)
+def test_scs_agrees_with_clarabel_far_from_frontier(method):
+    for a, b, expected in ((0.0, 1.0, True), (10.0, 1.95, False)):
+        model = FAMILY(a, b)
+        d = tsf.designs.design_method(method, model, 0.04, 1.0, solver="SCS")
+        ref = tsf.regions.design_method(method, model, 0.04, 1.0)
+        assert d.feasible == ref.feasible == expected, (method, a, b, d.message)
+        assert d.method == method
+        if d.feasible:
+            assert tsf.check_decrease(d).ok
+            blocks = tsf.evaluate_blocks(method, model, d.variables, alpha=0.04,
+                                         vertices=d.vertices, phi=np.ones(2))
+            np.testing.assert_allclose(
+                max(np.linalg.eigvalsh(0.5 * (G + G.T)).max() for _, G in blocks), d.margin)
+
+
+def test_solver_clarabel_by_name_matches_the_default():
+    model = FAMILY(5.0, 1.3)
+    d = tsf.design_global(model, 0.04, 1.0, solver="clarabel", solver_options={})
+    ref = tsf.design_global(model, 0.04, 1.0)
+    assert d.feasible and ref.feasible
+    assert d.objective == pytest.approx(ref.objective, abs=1e-6)
+
+
+@pytest.mark.parametrize("args, kwargs, exc, match", [
+    (("bogus",), {}, ValueError, "method"),
+    (("global",), {"alpha": None}, ValueError, "alpha"),
+    (("global",), {"phi": None}, ValueError, "phi"),
+    (("global",), {"alpha": -1.0}, ValueError, "alpha"),
+    (("global",), {"solver": "NOPE"}, ValueError, "solver"),
+    (("global",), {"solver": 3}, TypeError, "solver"),
+    (("global",), {"solver_options": 3}, TypeError, "solver_options"),
+])
+def test_design_method_rejects_bad_input(args, kwargs, exc, match):
+    full = {"alpha": 0.04, "phi": 1.0}
+    full.update(kwargs)
+    with pytest.raises(exc, match=match):
+        tsf.designs.design_method(*args, FAMILY(0.0, 1.0), **full)
+
+
+def test_design_method_rejects_non_models():
+    with pytest.raises(TypeError, match="model"):
+        tsf.designs.design_method("quadratic", "model", solver="SCS")
+
+
+def test_other_solver_does_not_depend_on_earlier_calls():
+    # cvxpy warm-starts SCS from the last "optimal" solve of the same compiled problem
+    # unless told not to; the answer must not depend on the order of the calls
+    model, opts = FAMILY(10.0, 1.5), {"max_iters": 40}
+    first = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
+    other = tsf.design_quadratic(FAMILY(0.0, 1.0), solver="SCS")
+    assert other.status == "optimal"
+    again = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
+    assert first.margin == again.margin
+    warm = tsf.design_quadratic(model, solver="SCS",
+                                solver_options={"max_iters": 40, "warm_start": True})
+    assert warm.margin != first.margin

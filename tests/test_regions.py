@@ -232,3 +232,24 @@ def test_public_docstrings_document_every_argument():
         doc = inspect.getdoc(fn)
         for name in inspect.signature(fn).parameters:
             assert f"{name} :" in doc or f", {name}" in doc, (fn.__name__, name)
+
+
+def test_grid_with_another_solver_matches_pointwise_designs():
+    g = tsf.regions.feasibility_grid(FAMILY, [0.0, 10.0], [1.0, 1.95], "quadratic",
+                                     solver="SCS", certify=False)
+    assert g.solver == "SCS"
+    assert g.feasible["quadratic"].shape == (2, 2) and g.status["quadratic"].shape == (2, 2)
+    for i, a in enumerate([0.0, 10.0]):
+        for j, b in enumerate([1.0, 1.95]):
+            d = tsf.design_quadratic(FAMILY(a, b), solver="SCS")
+            assert g.feasible["quadratic"][i, j] == d.feasible
+            assert g.status["quadratic"][i, j] == d.status
+    with ThreadPoolExecutor(2) as ex:
+        g2 = tsf.regions.feasibility_grid(FAMILY, [0.0, 10.0], [1.0, 1.95], "quadratic",
+                                          solver="SCS", certify=False, executor=ex)
+    np.testing.assert_array_equal(g.feasible["quadratic"], g2.feasible["quadratic"])
+    with pytest.raises(TypeError, match="executor"):
+        tsf.regions.feasibility_grid(FAMILY, [0.0], [1.0], "quadratic", solver="SCS",
+                                     executor=1)
+    with pytest.raises(ValueError, match="solver"):
+        tsf.regions.feasibility_grid(FAMILY, [0.0], [1.0], "quadratic", solver="NOPE")

@@ -1,4 +1,4 @@
-"""Tests of tsfuzzy.search (parameter searches) and tsfuzzy.solvers (a second solver).
+"""Tests of tsfuzzy.search (parameter searches).
 
 Small searches on the paper's two examples: the results must be certified, the refinement
 may only improve on the grid, and bad arguments raise errors that name them.
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import search, solvers
+from tsfuzzy import search
 
 FAMILY = tsf.examples.stabilization_example
 EX = tsf.examples.doa_example()
@@ -125,77 +125,14 @@ def test_doa_search_rejects_bad_zeta():
                                derivative_gain=False)
 
 
-# -- solvers ------------------------------------------------------------------------------
-
-@pytest.mark.parametrize("method", tsf.regions.METHODS)
-def test_scs_agrees_with_clarabel_far_from_frontier(method):
-    for a, b, expected in ((0.0, 1.0, True), (10.0, 1.95, False)):
-        model = FAMILY(a, b)
-        d = solvers.design_with_solver(method, model, 0.04, 1.0)
-        ref = tsf.regions.design_method(method, model, 0.04, 1.0)
-        assert d.feasible == ref.feasible == expected, (method, a, b, d.message)
-        assert d.method == method
-        if d.feasible:
-            assert tsf.check_decrease(d).ok
-            np.testing.assert_allclose(
-                max(tsf.designs._margins(tsf.evaluate_blocks(
-                    method, model, d.variables, alpha=0.04, vertices=d.vertices,
-                    phi=np.ones(2))).values()), d.margin)
-
-
-def test_solver_with_clarabel_matches_package():
-    model = FAMILY(5.0, 1.3)
-    d = solvers.design_with_solver("global", model, 0.04, 1.0, solver="CLARABEL",
-                                   solver_options={})
-    ref = tsf.design_global(model, 0.04, 1.0)
-    assert d.feasible and ref.feasible
-    assert d.objective == pytest.approx(ref.objective, abs=1e-6)
-
-
-@pytest.mark.parametrize("args, kwargs, exc, match", [
-    (("bogus",), {}, ValueError, "method"),
-    (("global",), {"alpha": None}, ValueError, "alpha"),
-    (("global",), {"phi": None}, ValueError, "phi"),
-    (("global",), {"alpha": -1.0}, ValueError, "alpha"),
-    (("global",), {"solver": "NOPE"}, ValueError, "solver"),
-    (("global",), {"solver": 3}, TypeError, "solver"),
-    (("global",), {"solver_options": 3}, TypeError, "solver_options"),
-])
-def test_design_with_solver_rejects_bad_input(args, kwargs, exc, match):
-    full = {"alpha": 0.04, "phi": 1.0}
-    full.update(kwargs)
-    with pytest.raises(exc, match=match):
-        solvers.design_with_solver(*args, FAMILY(0.0, 1.0), **full)
-
-
-def test_design_with_solver_rejects_non_models():
-    with pytest.raises(TypeError, match="model"):
-        solvers.design_with_solver("quadratic", "model")
-
-
 # -- documentation -------------------------------------------------------------------------
 
 @pytest.mark.parametrize("fn", [search.best_alpha, search.doa_area_search, search.largest_phi,
-                                solvers.solver_grid,
-                                solvers.design_with_solver])
+                                tsf.regions.feasibility_grid, tsf.designs.design_method])
 def test_docstrings_document_every_argument(fn):
     doc = inspect.getdoc(fn)
     for name in inspect.signature(fn).parameters:
         assert name in doc, (fn.__name__, name)
-
-
-def test_solver_grid_matches_pointwise_designs():
-    g = solvers.solver_grid(FAMILY, [0.0, 10.0], [1.0, 1.95], "quadratic")
-    assert g.feasible.shape == (2, 2) and g.status.shape == (2, 2)
-    for i, a in enumerate([0.0, 10.0]):
-        for j, b in enumerate([1.0, 1.95]):
-            d = solvers.design_with_solver("quadratic", FAMILY(a, b))
-            assert g.feasible[i, j] == d.feasible
-    with ThreadPoolExecutor(2) as ex:
-        g2 = solvers.solver_grid(FAMILY, [0.0, 10.0], [1.0, 1.95], "quadratic", executor=ex)
-    np.testing.assert_array_equal(g.feasible, g2.feasible)
-    with pytest.raises(TypeError, match="executor"):
-        solvers.solver_grid(FAMILY, [0.0], [1.0], "quadratic", executor=1)
 
 
 # -- largest_phi ------------------------------------------------------------------------------
@@ -222,17 +159,3 @@ def test_largest_phi_rejects_bad_input(kwargs, exc, match):
     args.update(kwargs)
     with pytest.raises(exc, match=match):
         search.largest_phi(FAMILY(0.0, 1.0), **args)
-
-
-def test_design_with_solver_does_not_depend_on_earlier_calls():
-    # cvxpy warm-starts SCS from the last "optimal" solve of the same compiled problem
-    # unless told not to; the answer must not depend on the order of the calls
-    model, opts = FAMILY(10.0, 1.5), {"max_iters": 40}
-    first = solvers.design_with_solver("quadratic", model, solver_options=dict(opts))
-    other = solvers.design_with_solver("quadratic", FAMILY(0.0, 1.0))
-    assert other.status == "optimal"
-    again = solvers.design_with_solver("quadratic", model, solver_options=dict(opts))
-    assert first.margin == again.margin
-    warm = solvers.design_with_solver("quadratic", model,
-                                      solver_options={"max_iters": 40, "warm_start": True})
-    assert warm.margin != first.margin

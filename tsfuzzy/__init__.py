@@ -1,36 +1,53 @@
 """tsfuzzy: the LMI conditions of Mozelli and Campos' new PDC law for TS fuzzy models.
 
-Modules
--------
-models      Takagi-Sugeno models (section 2)
-polytope    the exact polytope of membership derivatives (eq. exact_poly)
-lmis        the LMI blocks of Theorems 1 and 2 and of the baselines
-designs     the designs, their result objects and certificates
-examples    the models of the paper's numerical examples
-regions     feasibility grids and frontiers over a parameter plane (section 3.1.1)
-plots       plotting helpers for the chapters (each takes and returns an ``ax``)
-local       the local conditions of Theorem 3 (section 3.2)
-simulation  closed-loop simulation with the exact algebraic loop of L(hdot)
-doa         the domain-of-attraction estimate Omega*(1) and the audit of local designs
-search      systematic searches of the design parameters (alpha, phi, mu)
-solvers     the same conditions posed for another cvxpy solver (a second opinion)
-verdicts    the verdict words of the book's claims, from their evidence
+Modules, in the order the data flows
+-------------------------------------
+models        Takagi-Sugeno models (eq-ts-model) and blending
+polytope      the exact polytope of membership derivatives (eq-exact-poly)
+lmis          every LMI block family: Theorems 1-3 and the baselines
+methods       the registry of conditions: variables, blocks, recovery, labels
+designs       the global designs (Theorem 2, eq-theo-suff, and two baselines), ``solver=``
+local         the local design of Theorem 3 (eq-omega1, eq-qii, eq-qij, eq-xiuq, eq-lyapqf)
+results       the result objects of designs and certificates
+certificates  numpy re-evaluation of the blocks, the sampled decrease, the audit
+simulation    closed-loop simulation with the exact algebraic loop of L(hdot)
+doa           the domain-of-attraction estimate Omega*(1) (geometry)
+regions       feasibility grids and frontiers over a parameter plane (chapter 4)
+search        systematic searches of the design parameters (alpha, phi, mu)
+plots         plotting helpers for the chapters (each takes and returns an ``ax``)
+examples      the models of the paper's numerical examples
+verdicts      the verdict words of the book's claims, from their evidence
+
+Every design goes through one private backend (``tsfuzzy._backend``): one cache of
+compiled problems, one solve path (Clarabel by default, any installed cvxpy solver with
+``solver=``), one numpy certificate and acceptance rule.
 """
 
-from . import doa, examples, lmis, local, plots, regions, search, simulation, solvers, verdicts
+from . import (
+    certificates,
+    doa,
+    examples,
+    lmis,
+    local,
+    methods,
+    plots,
+    regions,
+    results,
+    search,
+    simulation,
+    verdicts,
+)
+from .certificates import check_decrease, evaluate_blocks
 from .designs import (
-    DecreaseCheck,
-    Design,
-    check_decrease,
     clear_problem_cache,
     design_flf_nullsum,
     design_global,
     design_quadratic,
-    evaluate_blocks,
 )
-from .local import LocalDesign, design_local
+from .local import design_local
 from .models import TSModel
 from .polytope import derivative_vertices, symmetric_vertex_count
+from .results import DecreaseCheck, Design, LocalDesign
 
 __version__ = "0.1.0"
 
@@ -39,6 +56,7 @@ __all__ = [
     "Design",
     "LocalDesign",
     "TSModel",
+    "certificates",
     "check_decrease",
     "clear_problem_cache",
     "derivative_vertices",
@@ -51,11 +69,12 @@ __all__ = [
     "examples",
     "lmis",
     "local",
+    "methods",
     "plots",
     "regions",
+    "results",
     "search",
     "simulation",
-    "solvers",
     "symmetric_vertex_count",
     "verdicts",
 ]

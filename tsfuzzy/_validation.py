@@ -86,3 +86,129 @@ def integer(name: str, value: Any, minimum: int = 0) -> int:
             minimum, f"an integer >= {minimum}")
         raise ValueError(f"{name} must be {what}, got {value!r}")
     return int(value)
+
+
+def check_model(value: Any, name: str = "model") -> Any:
+    """Return ``value`` if it is a :class:`tsfuzzy.models.TSModel`, or raise ``TypeError``."""
+    from .models import TSModel  # models imports this module: resolve at call time
+
+    if not isinstance(value, TSModel):
+        raise TypeError(f"{name} must be a tsfuzzy.TSModel, got {type(value).__name__}")
+    return value
+
+
+def boolean(name: str, value: Any) -> bool:
+    """Return ``value`` as a ``bool`` (numpy booleans accepted), or raise ``TypeError``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def executor(value: Any) -> Any:
+    """Return ``value`` if it is None or a :class:`concurrent.futures.Executor`, or raise."""
+    from concurrent.futures import Executor
+
+    if value is not None and not isinstance(value, Executor):
+        raise TypeError(f"executor must be a concurrent.futures.Executor or None, got "
+                        f"{type(value).__name__}")
+    return value
+
+
+def options(name: str, value: Any) -> dict:
+    """Return a copy of a dict of solver options (``None`` gives ``{}``), or raise."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise TypeError(f"{name} must be a dict of solver options, or None; got "
+                        f"{type(value).__name__}")
+    return dict(value)
+
+
+def positive_vector(name: str, value: Any, r: int) -> np.ndarray:
+    """A scalar or ``(r,)`` array of bounds, every entry > 0, as shape ``(r,)``."""
+    arr = bound_vector(name, real_array(name, value), r)
+    if np.any(arr <= 0):
+        raise ValueError(f"{name} must be > 0, got {arr}")
+    return arr
+
+
+def unit_interval(name: str, value: Any, r: int) -> np.ndarray:
+    """A scalar or ``(r,)`` array in the open interval (0, 1), as shape ``(r,)``."""
+    arr = bound_vector(name, real_array(name, value), r)
+    if np.any(arr <= 0) or np.any(arr >= 1):
+        raise ValueError(f"{name} must lie in the open interval (0, 1), got {arr}")
+    return arr
+
+
+def box(value: Any, n: int, name: str = "xbar") -> np.ndarray:
+    """The half-widths ``xbar`` of a state box: shape ``(n,)``, every entry > 0."""
+    arr = real_array(name, value)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},) (one half-width per state), got "
+                         f"shape {arr.shape}")
+    if np.any(arr <= 0):
+        raise ValueError(f"{name} must be > 0 in every coordinate, got {arr}")
+    return arr
+
+
+def gradient_vertices(zeta: Any, r: int, n: int) -> list[np.ndarray]:
+    """``zeta``: a list of ``r`` arrays of shape ``(s_v, n)``, ``s_v >= 1``."""
+    if isinstance(zeta, np.ndarray) and zeta.ndim == 3:
+        zeta = list(zeta)
+    if not isinstance(zeta, (list, tuple)):
+        raise TypeError(f"zeta must be a list of {r} arrays of shape (s_v, {n}), got "
+                        f"{type(zeta).__name__}")
+    if len(zeta) != r:
+        raise ValueError(f"zeta must hold one array per rule ({r}), got {len(zeta)}")
+    out = []
+    for v, z in enumerate(zeta):
+        z = real_array(f"zeta[{v}]", z)
+        if z.ndim == 1:
+            z = z[None, :]
+        if z.ndim != 2 or z.shape[1] != n:
+            raise ValueError(f"zeta[{v}] must have shape (s_v, {n}) (rows are gradient "
+                             f"vertices of h_{v + 1}), got shape {z.shape}")
+        if z.shape[0] < 1:
+            raise ValueError(f"zeta[{v}] must hold at least one row (s_v >= 1)")
+        out.append(z)
+    return out
+
+
+def lyapunov_matrices(model: Any, P: Any) -> np.ndarray:
+    """``P`` (r, n, n), symmetric, from an array or from a design / gains carrying ``P``.
+
+    An object with a ``P`` attribute (a :class:`tsfuzzy.Design` or
+    :class:`tsfuzzy.simulation.Gains`) gives its ``P``; a design without numbers raises
+    through its ``require_gains``.
+    """
+    if hasattr(P, "P") and hasattr(P, "K"):
+        if hasattr(P, "require_gains"):
+            P.require_gains()
+        P = P.P
+        if P is None:
+            raise ValueError("P: these Gains carry no Lyapunov matrices (P=None)")
+    P = real_array("P", P)
+    r, n = model.r, model.n
+    if P.shape != (r, n, n):
+        raise ValueError(f"P must have shape ({r}, {n}, {n}), got shape {P.shape}")
+    asym = np.abs(P - np.transpose(P, (0, 2, 1))).max()
+    if asym > 1e-9 * max(1.0, np.abs(P).max()):
+        raise ValueError(f"P must be symmetric (largest asymmetry {asym:.3g}); symmetrise "
+                         "it explicitly, e.g. 0.5 * (P + P.transpose(0, 2, 1))")
+    return 0.5 * (P + np.transpose(P, (0, 2, 1)))
+
+
+def local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
+                 derivative_gain: bool) -> tuple:
+    """Theorem 3's data, validated and broadcast (see :func:`tsfuzzy.local.check_local_inputs`)."""
+    model = check_model(model)
+    r, n = model.r, model.n
+    phi = positive_vector("phi", phi, r)
+    if derivative_gain:
+        if mu is None:
+            raise ValueError("mu is required with the derivative gain (mu in (0, 1))")
+        mu = unit_interval("mu", mu, r)
+    elif mu is not None:
+        mu = unit_interval("mu", mu, r)
+    return (model, phi, mu, box(xbar, n),
+            gradient_vertices(zeta, r, n))

@@ -21,15 +21,18 @@ the proof of Theorem 1, in numpy, for the chapters and tests that check the proo
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
 __all__ = [
+    "BlockLabel",
     "VariableSpec",
     "congruence",
     "flf_variables",
     "global_blocks",
+    "local_blocks",
+    "local_variables",
     "nullsum_blocks",
     "quadratic_blocks",
     "quadratic_variables",
@@ -37,7 +40,82 @@ __all__ = [
     "xi_matrix",
 ]
 
-Block = tuple[str, Any]
+class BlockLabel(str):
+    """The label of one LMI block: its text, and the structured values behind it.
+
+    It is a ``str`` (``"M[0,1,v2]+M[1,0,v2]"``, a key of ``Design.block_margins``) that
+    also carries the block's ``family`` (``"M"``) and ``indices`` (``(0, 1, 2)``), so
+    callers select blocks by value and never parse the text. A pair of indices
+    ``(i, j)`` with ``i < j`` labels the symmetrised sum ``M_ij + M_ji``.
+
+    Parameters
+    ----------
+    family : str
+        The block family: ``"X"``, ``"N"`` (quadratic design); ``"T"``, ``"T+Y"``, ``"M"``
+        (fuzzy-Lyapunov designs); ``"omega1"``, ``"Q"``, ``"X"``, ``"lyapQF"`` (Theorem 3).
+    indices : tuple of int
+        Rules, vertices and gradient rows, in the order of the text.
+    text : str
+        The printed label.
+    group : str or None, optional
+        The family of conditions the block belongs to in a design with several (the
+        keys of :data:`tsfuzzy.local.FAMILIES`); then the text starts with ``group:``.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> label = tsf.lmis.BlockLabel("Q", (0, 1, 0, 12, 3), "Q[0,1,v0,q12,l3]+Q[1,0,...]")
+    >>> label.family, label.indices[3], label == "Q[0,1,v0,q12,l3]+Q[1,0,...]"
+    ('Q', 12, True)
+    >>> grouped = label.in_group("Q")
+    >>> str(grouped), grouped.group, grouped.indices == label.indices
+    ('Q:Q[0,1,v0,q12,l3]+Q[1,0,...]', 'Q', True)
+    """
+
+    family: str
+    indices: tuple[int, ...]
+    group: str | None
+
+    def __new__(cls, family: str, indices: tuple[int, ...], text: str,
+                group: str | None = None) -> Self:
+        obj = super().__new__(cls, text if group is None else f"{group}:{text}")
+        obj.family = family
+        obj.indices = tuple(int(i) for i in indices)
+        obj.group = group
+        return obj
+
+    def __getnewargs__(self) -> tuple:
+        text = str(self)
+        if self.group is not None:
+            text = text[len(self.group) + 1:]
+        return (self.family, self.indices, text, self.group)
+
+    def in_group(self, group: str) -> BlockLabel:
+        """The same block, labelled inside the family of conditions ``group``.
+
+        Parameters
+        ----------
+        group : str
+            Name of the group (e.g. ``"theo_suff"``).
+
+        Returns
+        -------
+        BlockLabel
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> tsf.lmis.BlockLabel("T", (0,), "T[0]>0").in_group("theo_suff")
+        'theo_suff:T[0]>0'
+        """
+        return BlockLabel(self.family, self.indices, str(self), group)
+
+
+Block = tuple[BlockLabel, Any]
+
+
+def _lab(family: str, indices: tuple[int, ...], text: str) -> BlockLabel:
+    return BlockLabel(family, indices, text)
 
 
 class VariableSpec(tuple):
@@ -180,11 +258,11 @@ def quadratic_blocks(V: dict, A: Sequence, B: Sequence, bmat: Callable) -> list[
     X, M = V["X"], V["M"]
     r = len(A)
     N = [[_he(A[i] @ X + B[i] @ M[j]) for j in range(r)] for i in range(r)]
-    blocks: list[Block] = [("X>0", -X)]
+    blocks: list[Block] = [(_lab("X", (), "X>0"), -X)]
     for i in range(r):
-        blocks.append((f"N[{i},{i}]", N[i][i]))
+        blocks.append((_lab("N", (i, i), f"N[{i},{i}]"), N[i][i]))
         for j in range(i + 1, r):
-            blocks.append((f"N[{i},{j}]+N[{j},{i}]", N[i][j] + N[j][i]))
+            blocks.append((_lab("N", (i, j), f"N[{i},{j}]+N[{j},{i}]"), N[i][j] + N[j][i]))
     return blocks
 
 
@@ -265,7 +343,7 @@ def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
     T = V["T"]
     U = V.get("U")
     r = len(A)
-    blocks: list[Block] = [(f"T[{i}]>0", -T[i]) for i in range(r)]
+    blocks: list[Block] = [(_lab("T", (i,), f"T[{i}]>0"), -T[i]) for i in range(r)]
     for ell, v in enumerate(np.asarray(vertices, dtype=float)):
         T_dot = sum(float(v[k]) * T[k] for k in range(r) if v[k] != 0.0)
         if isinstance(T_dot, int):  # all-zero vertex
@@ -273,12 +351,13 @@ def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
 
         BU = [_bu_dot(B[i], aB[i], U, v) for i in range(r)]
         for i in range(r):
-            blocks.append((f"M[{i},{i},v{ell}]",
+            blocks.append((_lab("M", (i, i, ell), f"M[{i},{i},v{ell}]"),
                            _flf_pair(V, A, B, aA, aB, alpha, i, i, T_dot, BU[i], bmat)))
             for j in range(i + 1, r):
                 Mij = _flf_pair(V, A, B, aA, aB, alpha, i, j, T_dot, BU[i], bmat)
                 Mji = _flf_pair(V, A, B, aA, aB, alpha, j, i, T_dot, BU[j], bmat)
-                blocks.append((f"M[{i},{j},v{ell}]+M[{j},{i},v{ell}]", Mij + Mji))
+                blocks.append((_lab("M", (i, j, ell), f"M[{i},{j},v{ell}]+M[{j},{i},v{ell}]"),
+                               Mij + Mji))
     return blocks
 
 
@@ -324,17 +403,141 @@ def nullsum_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence
     """
     T, Y = V["T"], V["Y"]
     r = len(A)
-    blocks: list[Block] = [(f"T[{i}]>0", -T[i]) for i in range(r)]
-    blocks += [(f"T[{k}]+Y>=0", -(T[k] + Y)) for k in range(r)]
+    blocks: list[Block] = [(_lab("T", (i,), f"T[{i}]>0"), -T[i]) for i in range(r)]
+    blocks += [(_lab("T+Y", (k,), f"T[{k}]+Y>=0"), -(T[k] + Y)) for k in range(r)]
     bound = sum(phi[k] * (T[k] + Y) for k in range(r))
     for i in range(r):
-        blocks.append((f"M[{i},{i}]", _flf_pair(V, A, B, aA, aB, alpha, i, i, bound, None,
+        blocks.append((_lab("M", (i, i), f"M[{i},{i}]"), _flf_pair(V, A, B, aA, aB, alpha, i, i, bound, None,
                                                 bmat)))
         for j in range(i + 1, r):
             Mij = _flf_pair(V, A, B, aA, aB, alpha, i, j, bound, None, bmat)
             Mji = _flf_pair(V, A, B, aA, aB, alpha, j, i, bound, None, bmat)
-            blocks.append((f"M[{i},{j}]+M[{j},{i}]", Mij + Mji))
+            blocks.append((_lab("M", (i, j), f"M[{i},{j}]+M[{j},{i}]"), Mij + Mji))
     return blocks
+
+
+def local_variables(r: int, n: int, m: int, *, derivative_gain: bool) -> list[VariableSpec]:
+    """Variables of Theorem 3: those of :func:`flf_variables` and the ellipse's ``H``.
+
+    Parameters
+    ----------
+    r, n, m : int
+        Numbers of rules, states and inputs.
+    derivative_gain : bool
+        Include the ``U_k`` of the derivative gain ``L(hdot)``.
+
+    Returns
+    -------
+    list of VariableSpec
+        ``T_0..T_{r-1}``, ``R``, ``S_0..S_{r-1}``, ``H`` (symmetric), then ``U_0..U_{r-1}``
+        if asked for.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> [s.name for s in tsf.lmis.local_variables(2, 2, 1, derivative_gain=True)]
+    ['T', 'T', 'R', 'S', 'S', 'H', 'U', 'U']
+    """
+    specs = flf_variables(r, n, m, derivative_gain=False)
+    specs.append(VariableSpec("H", None, (n, n), True))
+    if derivative_gain:
+        specs += [VariableSpec("U", k, (m, n), False) for k in range(r)]
+    return specs
+
+
+def _q_block(V: dict, A: Sequence, B: Sequence, z: np.ndarray, vert: np.ndarray, v: int,
+             i: int, j: int, corner: float, bmat: Callable) -> Any:
+    """``Q_{ij v q l}``: ``[[-T_i, .], [z (A_i R + B_i S_j + B_i sum_{w != v} vert_w U_w),
+    corner]]`` for the gradient row ``z`` (1, n) and the derivative vertex ``vert``."""
+    T, R, S, U = V["T"], V["R"], V["S"], V.get("U")
+    W = A[i] @ R + B[i] @ S[j]
+    if U is not None:
+        for w in range(len(A)):
+            if w != v and vert[w] != 0.0:
+                W = W + float(vert[w]) * (B[i] @ U[w])
+    low = z @ W  # (1, n)
+    return bmat([[-T[i], low.T], [low, np.array([[float(corner)]])]])
+
+
+def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarray,
+                 mu: np.ndarray | None, xbar: np.ndarray, zeta: Sequence[np.ndarray],
+                 vertices: np.ndarray, bmat: Callable) -> dict[str, list[Block]]:
+    """Blocks of Theorem 3 other than eq-theo-suff, by family; each must be ``<= 0``.
+
+    Parameters
+    ----------
+    V : dict
+        ``"T"``: r (n, n); ``"R"``: (n, n); ``"S"``: r (m, n); optionally ``"U"``: r (m, n);
+        ``"H"``: (n, n). cvxpy expressions or numpy arrays.
+    A, B : sequences of r (n, n) and (n, m) arrays
+    alpha : float
+        Unused here (eq. theo_suff holds it); kept for a uniform signature.
+    phi : (r,) ndarray
+    mu : (r,) ndarray or None
+        Ignored when ``V`` has no ``"U"``.
+    xbar : (n,) ndarray
+    zeta : list of r (s_v, n) ndarray
+    vertices : (p, r) ndarray
+        Vertices of ``D_p``.
+    bmat : callable
+        ``cvxpy.bmat`` or ``numpy.block``.
+
+    Returns
+    -------
+    dict of str to list of (label, matrix)
+        Keys ``"omega1"``, ``"Q"``, ``"X"``, ``"lyapQF"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> ex = tsf.examples.doa_example()
+    >>> A, B = list(ex.model.A), list(ex.model.B)
+    >>> V = {"T": [np.eye(2)] * 2, "R": np.eye(2), "S": [np.zeros((1, 2))] * 2,
+    ...      "U": [np.zeros((1, 2))] * 2, "H": np.eye(2)}
+    >>> phi, mu = np.full(2, 28.5), np.full(2, 0.83)
+    >>> vertices = tsf.derivative_vertices(-phi, phi)
+    >>> fam = tsf.lmis.local_blocks(V, A, B, 0.006, phi, mu, ex.xbar, ex.zeta, vertices,
+    ...                              np.block)
+    >>> {family: len(blocks) for family, blocks in fam.items()}
+    {'omega1': 4, 'Q': 24, 'X': 8, 'lyapQF': 2}
+    """
+    T, R, H = V["T"], V["R"], V["H"]
+    U = V.get("U")
+    r, n = len(A), A[0].shape[0]
+    eye = np.eye(n)
+    out: dict[str, list[Block]] = {"omega1": [], "Q": [], "X": [], "lyapQF": []}
+
+    def scal(c: float) -> np.ndarray:
+        return np.array([[float(c)]])
+
+    for i in range(r):
+        for k in range(n):
+            col = R.T @ eye[:, [k]]  # (n, 1): R'e_k
+            out["omega1"].append((_lab("omega1", (i, k), f"omega1[{i},{k}]"),
+                                  bmat([[-T[i], col], [col.T, scal(-xbar[k] ** 2)]])))
+    for v in range(r):
+        corner = -(mu[v] ** 2) * phi[v] ** 2 if U is not None else -phi[v] ** 2
+        for q, zrow in enumerate(zeta[v]):
+            z = zrow[None, :]  # (1, n)
+            for ell, vert in enumerate(np.asarray(vertices, dtype=float)):
+                for i in range(r):
+                    out["Q"].append((_lab("Q", (i, i, v, q, ell), f"Q[{i},{i},v{v},q{q},l{ell}]"),
+                                     _q_block(V, A, B, z, vert, v, i, i, corner, bmat)))
+                    for j in range(i + 1, r):
+                        out["Q"].append((_lab("Q", (i, j, v, q, ell),
+                                              f"Q[{i},{j},v{v},q{q},l{ell}]+Q[{j},{i},...]"),
+                                         _q_block(V, A, B, z, vert, v, i, j, corner, bmat)
+                                         + _q_block(V, A, B, z, vert, v, j, i, corner,
+                                                    bmat)))
+            if U is not None:
+                for i in range(r):
+                    lo = z @ (B[i] @ U[v])
+                    out["X"].append((_lab("X", (i, v, q), f"X[{i},v{v},q{q}]"),
+                                     bmat([[-T[i], lo.T], [lo, scal(-(1 - mu[v]) ** 2)]])))
+    for i in range(r):
+        out["lyapQF"].append((_lab("lyapQF", (i,), f"lyapQF[{i}]"), -R - R.T + T[i] + H))
+    return out
 
 
 # -- the proof of Theorem 1, in numpy ---------------------------------------------------

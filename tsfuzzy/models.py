@@ -15,9 +15,48 @@ from numpy.typing import ArrayLike
 
 from ._validation import real_array
 
-__all__ = ["TSModel"]
+__all__ = ["TSModel", "blend"]
 
 _SUM_TOL = 1e-8
+
+
+def blend(weights: ArrayLike, stack: ArrayLike) -> np.ndarray:
+    """The convex combination ``sum_i w_i X_i`` of a stack of matrices.
+
+    This is how every blended quantity of a TS model is formed (``A(h)``, ``K(h)``,
+    ``P(h)``, and ``P(hdot)`` or ``L(hdot)`` with the derivatives as weights).
+
+    Parameters
+    ----------
+    weights : (r,) or (N, r) array_like
+        One weight per matrix (or N rows of weights).
+    stack : (r, ...) array_like
+        The ``r`` matrices.
+
+    Returns
+    -------
+    ndarray
+        Shape ``stack.shape[1:]``, or ``(N,) + stack.shape[1:]`` for N rows of weights.
+
+    Raises
+    ------
+    ValueError
+        If the last axis of ``weights`` does not match ``stack.shape[0]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> tsf.models.blend([0.25, 0.75], np.stack([np.eye(2), 2 * np.eye(2)]))
+    array([[1.75, 0.  ],
+           [0.  , 1.75]])
+    """
+    w = real_array("weights", weights)
+    X = real_array("stack", stack)
+    if w.ndim not in (1, 2) or X.ndim < 1 or w.shape[-1] != X.shape[0]:
+        raise ValueError(f"weights must have shape (r,) or (N, r) with r = stack.shape[0] "
+                         f"= {X.shape[0] if X.ndim else 0}, got shape {w.shape}")
+    return np.tensordot(w, X, axes=1)
 
 
 class TSModel:
@@ -143,7 +182,26 @@ class TSModel:
                 f"gradient={'yes' if self.has_gradient else 'no'})")
 
     # -- blending -----------------------------------------------------------------
-    def _weights(self, name: str, h: ArrayLike) -> np.ndarray:
+    def weights(self, h: ArrayLike, name: str = "h") -> np.ndarray:
+        """Check one weight per rule (memberships ``h`` or derivatives ``hdot``).
+
+        Parameters
+        ----------
+        h : (r,) array_like
+            The weights.
+        name : str, optional
+            The argument's name in the error message.
+
+        Returns
+        -------
+        (r,) ndarray
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> tsf.examples.stabilization_example(0.0, 1.0).weights([0.5, 0.5])
+        array([0.5, 0.5])
+        """
         h = real_array(name, h)
         if h.shape != (self.r,):
             raise ValueError(f"{name} must have shape ({self.r},) (one weight per rule), "
@@ -162,7 +220,7 @@ class TSModel:
         -------
         (n, n) ndarray
         """
-        return np.tensordot(self._weights("h", h), self._A, axes=1)
+        return np.tensordot(self.weights(h), self._A, axes=1)
 
     def B_of(self, h: ArrayLike) -> np.ndarray:
         """Blend the input matrices: ``B(h) = sum_i h_i B_i``.
@@ -175,10 +233,26 @@ class TSModel:
         -------
         (n, m) ndarray
         """
-        return np.tensordot(self._weights("h", h), self._B, axes=1)
+        return np.tensordot(self.weights(h), self._B, axes=1)
 
     # -- state-dependent quantities -----------------------------------------------
-    def _state(self, x: ArrayLike) -> np.ndarray:
+    def state(self, x: ArrayLike) -> np.ndarray:
+        """Check a state vector of this model.
+
+        Parameters
+        ----------
+        x : (n,) array_like
+
+        Returns
+        -------
+        (n,) ndarray
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> tsf.examples.doa_example().model.state([1, 0])
+        array([1., 0.])
+        """
         x = real_array("x", x)
         if x.shape != (self.n,):
             raise ValueError(f"x must have shape ({self.n},), got shape {x.shape}")
@@ -206,7 +280,7 @@ class TSModel:
         if self._membership is None:
             raise ValueError("this TSModel has no membership functions; pass "
                              "membership= to TSModel to evaluate h(x)")
-        x = self._state(x)
+        x = self.state(x)
         try:
             h = np.asarray(self._membership(x), dtype=float)
         except (TypeError, ValueError) as exc:
@@ -220,6 +294,50 @@ class TSModel:
             raise ValueError(f"membership(x) must return non-negative values summing to one; "
                              f"got {h} (sum {h.sum():.6g}) at x = {x}")
         return h
+
+    def memberships_many(self, X: ArrayLike) -> np.ndarray:
+        """Membership grades at many states at once.
+
+        The membership function is first tried on the whole ``(n, N)`` array (most are
+        written with numpy and broadcast); that answer is accepted only if it has shape
+        ``(r, N)`` and matches the pointwise, validated :meth:`memberships` at three
+        rows. Otherwise the states are evaluated one by one.
+
+        Parameters
+        ----------
+        X : (N, n) array_like
+            States, one per row.
+
+        Returns
+        -------
+        (N, r) ndarray
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import tsfuzzy as tsf
+        >>> model = tsf.examples.doa_example().model
+        >>> np.round(model.memberships_many([[np.pi / 2, 0.0], [0.0, 0.0]]), 3)
+        array([[1. , 0. ],
+               [0.5, 0.5]])
+        """
+        X = real_array("X", X)
+        if X.ndim != 2 or X.shape[1] != self.n:
+            raise ValueError(f"X must have shape (N, {self.n}), got shape {X.shape}")
+        if self._membership is None:
+            raise ValueError("this TSModel has no membership functions; pass "
+                             "membership= to TSModel to evaluate h(x)")
+        N = X.shape[0]
+        try:
+            H = np.asarray(self._membership(X.T), dtype=float)
+            if H.shape == (self.r, N) and np.all(np.isfinite(H)):
+                probe = np.unique(np.array([0, N // 2, N - 1]))
+                if all(np.allclose(H[:, k], self.memberships(X[k]), rtol=1e-12, atol=1e-14)
+                       for k in probe):
+                    return H.T
+        except Exception:  # noqa: BLE001, S110 - not vectorisable: evaluate point by point
+            pass
+        return np.array([self.memberships(x) for x in X]).reshape(N, self.r)
 
     def gradients(self, x: ArrayLike) -> np.ndarray:
         """Gradients of the membership functions at ``x``.
@@ -244,7 +362,7 @@ class TSModel:
         if self._gradient is None:
             raise ValueError("this TSModel has no membership gradients; pass gradient= "
                              "to TSModel")
-        x = self._state(x)
+        x = self.state(x)
         try:
             g = np.asarray(self._gradient(x), dtype=float)
         except (TypeError, ValueError) as exc:
@@ -275,7 +393,7 @@ class TSModel:
         >>> model.dynamics([0.0, 1.0], [1.0])
         array([-3. ,  3.5])
         """
-        x = self._state(x)
+        x = self.state(x)
         u = real_array("u", u)
         if u.shape != (self.m,):
             raise ValueError(f"u must have shape ({self.m},), got shape {u.shape}")

@@ -1,8 +1,10 @@
 """Plotting helpers for the chapters: each takes a matplotlib ``ax``, draws, and returns it.
 
-No function here calls ``plt.show()`` or changes global ``rcParams``.
+No function here calls ``plt.show()`` or changes global ``rcParams``. The legend labels
+of the methods come from the registry (:attr:`tsfuzzy.methods.Method.legend`).
 """
 
+from . import methods as _methods
 
 # -- stabilization regions (chapter 4) -------------------------------------------------------
 
@@ -12,15 +14,15 @@ No function here calls ``plt.show()`` or changes global ``rcParams``.
 #: sizes differ so that a point reached by several methods shows their markers one inside
 #: the other.
 REGION_STYLES = {
-    "quadratic": {"marker": "^", "s": 64, "color": "tab:red", "label": "quadratic PDC",
-                  "zorder": 3},
-    "nullsum": {"marker": "v", "s": 24, "color": "tab:blue",
-                "label": "FLF PDC, null-sum bound", "zorder": 3.5},
+    "quadratic": {"marker": "^", "s": 64, "color": "tab:red", "zorder": 3},
+    "nullsum": {"marker": "v", "s": 24, "color": "tab:blue", "zorder": 3.5},
     "global-noL": {"marker": "s", "s": 120, "facecolors": "none", "edgecolors": "tab:green",
-                   "linewidths": 1.0, "label": "Theorem 2 without $L$", "zorder": 2},
-    "global": {"marker": "o", "s": 7, "color": "black",
-               "label": r"Theorem 2 with $L(\dot h)$", "zorder": 4},
+                   "linewidths": 1.0, "zorder": 2},
+    "global": {"marker": "o", "s": 7, "color": "black", "zorder": 4},
 }
+for _name, _style in REGION_STYLES.items():  # legend labels from the method registry
+    _style["label"] = _methods.METHODS[_name].legend
+del _name, _style
 
 #: Line styles of the same methods for frontier curves.
 FRONTIER_STYLES = {
@@ -34,7 +36,8 @@ FRONTIER_STYLES = {
 def _styles(defaults, styles, method):
     style = dict(defaults.get(method, {}))
     style.update((styles or {}).get(method, {}))
-    style.setdefault("label", method)
+    style.setdefault("label", _methods.METHODS[method].legend if method in _methods.METHODS
+                     else method)
     return style
 
 

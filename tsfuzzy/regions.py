@@ -5,7 +5,7 @@ A *family* is a callable ``family(a, b) -> TSModel``, such as
 computes
 
 * :func:`feasibility_grid` -- which points of a grid ``a x b`` each method can stabilize
-  (the paper's figure fig:stab_space), optionally with the sampled Lyapunov-decrease
+  (the paper's stabilization-region figure, chapter 4), optionally with the sampled Lyapunov-decrease
   certificate :func:`tsfuzzy.check_decrease` of every feasible design;
 * :func:`frontier` -- for each ``a``, the largest ``b`` in a bracket for which a method is
   feasible, by bisection to a given tolerance.
@@ -15,7 +15,10 @@ split into one task per (method, ``a``) and mapped over it. With a
 :class:`~concurrent.futures.ProcessPoolExecutor` the family must be picklable (a
 module-level function, not a lambda).
 
-The method names are those of :attr:`tsfuzzy.Design.method`:
+``solver=`` (and ``solver_options=``) run every design with another cvxpy solver (SCS
+for chapter 7's second opinion); the acceptance rule is the same numpy certificate.
+
+The method names are those of :data:`tsfuzzy.methods.REGION_METHODS`:
 
 ``"quadratic"``
     :func:`tsfuzzy.design_quadratic` (common quadratic Lyapunov function).
@@ -38,8 +41,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _backend, _validation
+from . import methods as _methods
+from ._sweep import map_tasks
 from ._validation import integer, positive_scalar, real_array
-from .designs import Design, check_decrease, design_flf_nullsum, design_global, design_quadratic
+from .certificates import check_decrease
+from .designs import Design, design_method
 from .models import TSModel
 
 __all__ = [
@@ -51,8 +58,9 @@ __all__ = [
     "frontier",
 ]
 
-#: The method names accepted by this module, from the most to the least conservative.
-METHODS: tuple[str, ...] = ("quadratic", "nullsum", "global-noL", "global")
+#: The method names accepted by this module, from the most to the least conservative
+#: (:data:`tsfuzzy.methods.REGION_METHODS`).
+METHODS: tuple[str, ...] = _methods.REGION_METHODS
 
 
 # -- result objects -------------------------------------------------------------------------
@@ -88,6 +96,10 @@ class FeasibilityGrid:
         Number of LMI designs solved.
     wall_time : float
         Wall time of the whole computation in seconds.
+    status : dict of str to (na, nb) ndarray of str
+        The solver's status of each design.
+    solver : str
+        The cvxpy solver used (``"CLARABEL"`` by default).
 
     Examples
     --------
@@ -98,6 +110,8 @@ class FeasibilityGrid:
     (('quadratic',), (1, 2), 2)
     >>> g.feasible["quadratic"], g.certified["quadratic"]
     (array([[ True, False]]), array([[ True, False]]))
+    >>> g.solver, g.status["quadratic"].shape
+    ('CLARABEL', (1, 2))
     """
 
     a: np.ndarray
@@ -111,6 +125,8 @@ class FeasibilityGrid:
     phi: Any
     n_designs: int
     wall_time: float
+    status: dict[str, np.ndarray] = None
+    solver: str = "CLARABEL"
 
     def __repr__(self) -> str:
         counts = ", ".join(f"{m}={self.count(m)}" for m in self.methods)
@@ -255,66 +271,24 @@ def _check_phi(phi: Any) -> Any:
     return float(arr) if arr.ndim == 0 else arr
 
 
-def _check_executor(executor: Any) -> None:
-    if executor is not None and not isinstance(executor, Executor):
-        raise TypeError(f"executor must be a concurrent.futures.Executor or None, got "
-                        f"{type(executor).__name__}")
+def _solver_kw(solver: Any, solver_options: Any) -> dict:
+    """The solver arguments of every design, checked once before any task runs."""
+    _backend.solver_name(solver)
+    return {"solver": solver,
+            "solver_options": _validation.options("solver_options", solver_options) or None}
 
 
-def _check_bool(name: str, value: Any) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def _map(executor: Executor | None, fn: Callable, tasks: list) -> list:
-    if executor is None:
-        return [fn(t) for t in tasks]
-    return list(executor.map(fn, tasks))
-
-
-# -- one design ------------------------------------------------------------------------------
-
-def design_method(method: str, model: TSModel, alpha: float = 0.04,
-                  phi: ArrayLike = 1.0) -> Design:
-    """Run the design called ``method`` on ``model``.
-
-    Parameters
-    ----------
-    method : {"quadratic", "nullsum", "global-noL", "global"}
-    model : TSModel
-    alpha : float, optional
-        The scalar of Theorem 1 (ignored by ``"quadratic"``).
-    phi : float or (r,) array_like, optional
-        Bounds ``|hdot_i| <= phi_i`` (ignored by ``"quadratic"``).
-
-    Returns
-    -------
-    Design
-
-    Examples
-    --------
-    >>> import tsfuzzy as tsf
-    >>> m = tsf.examples.stabilization_example(8.0, 1.6)
-    >>> [tsf.regions.design_method(k, m).feasible for k in tsf.regions.METHODS]
-    [False, False, False, True]
-    """
-    _check_methods((method,))
-    if method == "quadratic":
-        return design_quadratic(model)
-    if method == "nullsum":
-        return design_flf_nullsum(model, alpha, phi)
-    return design_global(model, alpha, phi, derivative_gain=(method == "global"))
-
+# -- the tasks ------------------------------------------------------------------------------
 
 def _grid_task(task: tuple) -> tuple:
     """All ``b`` for one (method, a): feasibility, margin, and the decrease check."""
-    family, method, a, bs, alpha, phi, certify, n_samples = task
-    feas, marg, dec, ok = [], [], [], []
+    family, method, a, bs, alpha, phi, certify, n_samples, solver = task
+    feas, marg, dec, ok, status = [], [], [], [], []
     for b in bs:
-        d = design_method(method, family(a, b), alpha, phi)
+        d = design_method(method, family(a, b), alpha, phi, **solver)
         feas.append(d.feasible)
         marg.append(d.margin)
+        status.append(d.status)
         if certify and d.feasible:
             c = check_decrease(d, n_samples=n_samples)
             dec.append(c.max_decrease)
@@ -322,15 +296,15 @@ def _grid_task(task: tuple) -> tuple:
         else:
             dec.append(np.nan)
             ok.append(False)
-    return feas, marg, dec, ok
+    return feas, marg, dec, ok, status
 
 
 def _bisect_task(task: tuple) -> tuple:
     """Bisection of ``b`` for one (method, a): (b_lo, b_hi, status, decrease_ok, n)."""
-    family, method, a, lo, hi, tol, alpha, phi, certify, n_samples = task
+    family, method, a, lo, hi, tol, alpha, phi, certify, n_samples, solver = task
 
     def design(b: float) -> Design:
-        return design_method(method, family(a, b), alpha, phi)
+        return design_method(method, family(a, b), alpha, phi, **solver)
 
     n = 1
     d_lo = design(lo)
@@ -358,7 +332,8 @@ def _bisect_task(task: tuple) -> tuple:
 def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b: ArrayLike,
                      methods: Sequence[str] = METHODS, *, alpha: float = 0.04,
                      phi: ArrayLike = 1.0, certify: bool = True, n_samples: int = 200,
-                     executor: Executor | None = None) -> FeasibilityGrid:
+                     executor: Executor | None = None, solver: str | None = None,
+                     solver_options: dict | None = None) -> FeasibilityGrid:
     """Which points of the grid ``a x b`` each method can stabilize.
 
     Parameters
@@ -384,6 +359,10 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
     executor : concurrent.futures.Executor, optional
         Where to run the ``len(methods) * na`` tasks (one per method and ``a``); serial by
         default.
+    solver : str, optional
+        A cvxpy solver name for every design (Clarabel by default).
+    solver_options : dict, optional
+        Keyword options of that solver.
 
     Returns
     -------
@@ -401,7 +380,7 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
 
     References
     ----------
-    The paper's figure fig:stab_space (section 3.1.1).
+    The paper's stabilization-region figure (chapter 4) (section 3.1.1).
 
     Examples
     --------
@@ -418,33 +397,37 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
     methods = _check_methods(methods)
     alpha = positive_scalar("alpha", alpha)
     phi = _check_phi(phi)
-    certify = _check_bool("certify", certify)
+    certify = _validation.boolean("certify", certify)
     n_samples = integer("n_samples", n_samples)
-    _check_executor(executor)
+    _validation.executor(executor)
+    solver = _solver_kw(solver, solver_options)
     _check_family(family, float(a[0]), float(b[0]))
     bs = [float(v) for v in b]
-    tasks = [(family, m, float(ai), bs, alpha, phi, certify, int(n_samples))
+    tasks = [(family, m, float(ai), bs, alpha, phi, certify, int(n_samples), solver)
              for m in methods for ai in a]
-    out = _map(executor, _grid_task, tasks)
-    feasible, margin, certified, max_dec = {}, {}, {}, {}
+    out = map_tasks(executor, _grid_task, tasks)
+    feasible, margin, certified, max_dec, status = {}, {}, {}, {}, {}
     for k, m in enumerate(methods):
         rows = out[k * a.size:(k + 1) * a.size]
         feasible[m] = np.array([r[0] for r in rows], dtype=bool).reshape(a.size, b.size)
         margin[m] = np.array([r[1] for r in rows], dtype=float).reshape(a.size, b.size)
         max_dec[m] = np.array([r[2] for r in rows], dtype=float).reshape(a.size, b.size)
         certified[m] = np.array([r[3] for r in rows], dtype=bool).reshape(a.size, b.size)
+        status[m] = np.array([r[4] for r in rows], dtype=str).reshape(a.size, b.size)
     return FeasibilityGrid(a=a, b=b, methods=methods, feasible=feasible, margin=margin,
                            certified=certified if certify else None,
                            max_decrease=max_dec if certify else None, alpha=alpha, phi=phi,
                            n_designs=len(methods) * a.size * b.size,
-                           wall_time=time.perf_counter() - start)
+                           wall_time=time.perf_counter() - start, status=status,
+                           solver=_backend.solver_name(solver["solver"]))
 
 
 def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
              methods: Sequence[str] = METHODS, *, bracket: tuple[float, float] = (1.0, 2.0),
              tol: float = 1e-3, alpha: float = 0.04, phi: ArrayLike = 1.0,
              certify: bool = True, n_samples: int = 200,
-             executor: Executor | None = None) -> Frontier:
+             executor: Executor | None = None, solver: str | None = None,
+             solver_options: dict | None = None) -> Frontier:
     """The frontier ``b_max(a)`` of each method, by bisection on ``b``.
 
     For each method and each ``a[i]``, the design is tried at both ends of ``bracket``;
@@ -475,6 +458,10 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
         Random membership vectors of each decrease check.
     executor : concurrent.futures.Executor, optional
         Where to run the ``len(methods) * na`` bisections; serial by default.
+    solver : str, optional
+        A cvxpy solver name for every design (Clarabel by default).
+    solver_options : dict, optional
+        Keyword options of that solver.
 
     Returns
     -------
@@ -508,13 +495,14 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
     tol = positive_scalar("tol", tol)
     alpha = positive_scalar("alpha", alpha)
     phi = _check_phi(phi)
-    certify = _check_bool("certify", certify)
+    certify = _validation.boolean("certify", certify)
     n_samples = integer("n_samples", n_samples)
-    _check_executor(executor)
+    _validation.executor(executor)
+    solver = _solver_kw(solver, solver_options)
     _check_family(family, float(a[0]), lo)
-    tasks = [(family, m, float(ai), lo, hi, tol, alpha, phi, certify, int(n_samples))
-             for m in methods for ai in a]
-    out = _map(executor, _bisect_task, tasks)
+    tasks = [(family, m, float(ai), lo, hi, tol, alpha, phi, certify, int(n_samples),
+              solver) for m in methods for ai in a]
+    out = map_tasks(executor, _bisect_task, tasks)
     b_max, b_lo, b_hi, status, dec = {}, {}, {}, {}, {}
     for k, m in enumerate(methods):
         rows = out[k * a.size:(k + 1) * a.size]

@@ -18,7 +18,7 @@ the user; the paper picks them "by a heuristic". This module searches them:
 Every result is certified: the returned design is re-solved at the best parameters and
 must be ``feasible`` by the package's numpy check; for :func:`best_alpha` it must also
 pass :func:`tsfuzzy.check_decrease`, and for :func:`doa_area_search`
-:func:`tsfuzzy.doa.audit`. The grids take an optional ``executor``
+:func:`tsfuzzy.certificates.audit`. The grids take an optional ``executor``
 (:class:`concurrent.futures.Executor`); the refinements are sequential.
 """
 
@@ -34,15 +34,19 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import optimize
 
-from . import doa, regions
+from . import _validation, certificates, doa, regions
+from . import methods as _methods
+from ._sweep import map_tasks
 from ._validation import positive_scalar, real_array
-from .designs import Design, _model, check_decrease
-from .local import LocalDesign, check_local_inputs, design_local
+from .certificates import check_decrease
+from .designs import Design
+from .local import LocalDesign, design_local
 from .models import TSModel
 
 __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "best_alpha", "doa_area_search", "largest_phi"]
 
-_FLF_METHODS = ("nullsum", "global-noL", "global")
+#: The global methods that have Theorem 1's scalar ``alpha`` (from the registry).
+_FLF_METHODS = tuple(m for m in _methods.REGION_METHODS if _methods.METHODS[m].uses_alpha)
 
 
 # -- results ----------------------------------------------------------------------------
@@ -136,7 +140,7 @@ class DoaSearch:
     design : LocalDesign
         The design at ``best``.
     audit : tsfuzzy.doa.AuditResult
-        :func:`tsfuzzy.doa.audit` of ``design``.
+        :func:`tsfuzzy.certificates.audit` of ``design``.
     certified : bool
         ``design.feasible and audit.ok``.
     refine_message : str
@@ -195,19 +199,6 @@ def _axis(name: str, values: Any, *, low: float = 0.0, high: float = np.inf,
     if np.any(np.diff(arr) <= 0):
         raise ValueError(f"{name} must be strictly increasing, got {arr}")
     return arr
-
-
-def _executor(executor: Any) -> Executor | None:
-    if executor is not None and not isinstance(executor, Executor):
-        raise TypeError(f"executor must be a concurrent.futures.Executor or None, got "
-                        f"{type(executor).__name__}")
-    return executor
-
-
-def _map(executor: Executor | None, fn: Callable, tasks: list) -> list:
-    if executor is None:
-        return [fn(t) for t in tasks]
-    return list(executor.map(fn, tasks))
 
 
 def _count(name: str, value: Any, minimum: int) -> int:
@@ -306,10 +297,10 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
     maxiter = _count("maxiter", maxiter, 1)
     if not isinstance(refine, (bool, np.bool_)):
         raise TypeError(f"refine must be True or False, got {refine!r}")
-    executor = _executor(executor)
+    executor = _validation.executor(executor)
     br = (float(bracket[0]), float(bracket[1]))
     tasks = [(family, a, method, float(al), phi, br, tol) for al in alphas]
-    out = _map(executor, _bmax_task, tasks)
+    out = map_tasks(executor, _bmax_task, tasks)
     values = np.array([o[0] for o in out])
     n_designs = sum(o[1] for o in out)
     if not np.any(np.isfinite(values)):
@@ -372,7 +363,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
     infeasible design scores 0. The grid ``alphas x phis x mus`` is evaluated first; the
     refinement then runs :func:`scipy.optimize.minimize` on
     ``(log10 alpha, log10 phi[, mu])`` from the best grid point. The best point is
-    certified: its design must be feasible and pass :func:`tsfuzzy.doa.audit`; if it does
+    certified: its design must be feasible and pass :func:`tsfuzzy.certificates.audit`; if it does
     not, the next best evaluated point is tried (up to five).
 
     Parameters
@@ -446,7 +437,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
         if not isinstance(flag, (bool, np.bool_)):
             raise TypeError(f"{name} must be True or False, got {flag!r}")
     dg = bool(derivative_gain)
-    model = _model(model)
+    model = _validation.check_model(model)
     alphas = _axis("alphas", alphas)
     phis = _axis("phis", phis)
     if dg:
@@ -455,7 +446,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
         mus = _axis("mus", mus, high=1.0, open_high=True)
     else:
         mus = None
-    _, _, _, xbar, zeta = check_local_inputs(model, phis[0], 0.5 if dg else None, xbar,
+    _, _, _, xbar, zeta = _validation.local_inputs(model, phis[0], 0.5 if dg else None, xbar,
                                              zeta, dg)
     if method not in ("Nelder-Mead", "Powell"):
         raise ValueError(f"method must be 'Nelder-Mead' or 'Powell', got {method!r}")
@@ -464,7 +455,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
         if isinstance(res, bool) or not isinstance(res, (int, np.integer)) or res < 11 \
                 or res % 2 == 0:
             raise ValueError(f"{name} must be an odd integer >= 11, got {res!r}")
-    executor = _executor(executor)
+    executor = _validation.executor(executor)
     dim = 3 if dg else 2
     if bounds is None:
         bounds = [(np.log10(alphas[0]) - 0.5, np.log10(alphas[-1]) + 0.5),
@@ -502,7 +493,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
     grid_p = [{"alpha": float(al), "phi": float(ph), "mu": None if mu is None else float(mu)}
               for al in alphas for ph in phis for mu in (mus if dg else [None])]
     exact.update(zip(grid_y, grid_p))
-    out = _map(executor, _area_task, [task(point(y)) for y in grid_y])
+    out = map_tasks(executor, _area_task, [task(point(y)) for y in grid_y])
     shape = (alphas.size, phis.size) + ((mus.size,) if dg else ())
     areas = np.array([o[1] if o[0] else np.nan for o in out]).reshape(shape)
     if not any(o[0] for o in out):
@@ -548,7 +539,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
                          derivative_gain=dg)
         if not d.feasible:
             continue
-        au = doa.audit(model, d, phi=p["phi"], mu=p["mu"], xbar=xbar)
+        au = certificates.audit(model, d, phi=p["phi"], mu=p["mu"], xbar=xbar)
         design, audit, best, area = d, au, p, float(val)
         if au.ok:
             certified = True
@@ -655,7 +646,7 @@ def largest_phi(model: TSModel, method: str, alpha: float, *,
     """
     if method not in _FLF_METHODS:
         raise ValueError(f"method must be one of {_FLF_METHODS}, got {method!r}")
-    model = _model(model)
+    model = _validation.check_model(model)
     alpha = positive_scalar("alpha", alpha)
     rtol = positive_scalar("rtol", rtol)
     br = real_array("bracket", bracket)

@@ -1,4 +1,4 @@
-"""Closed-loop simulation of the new PDC law ``u = [K(h) + L(hdot)] x`` (eq. newPDC).
+"""Closed-loop simulation of the new PDC law ``u = [K(h) + L(hdot)] x`` (eq-new-pdc).
 
 The law closes an algebraic loop: ``u`` needs ``hdot``, ``hdot = grad h(x) xdot``
 (section 3.2) needs ``xdot``, and ``xdot = A(h)x + B(h)u`` needs ``u``. Writing
@@ -9,9 +9,9 @@ r x r linear system
 
 solved exactly at every evaluation by :func:`solve_hdot`. Where ``I_r - G C`` is
 singular or ill-conditioned the law is not defined; the paper's condition
-``|1 - grad h_v B(h) L_v x| >= mu_v`` (eq. Xiuq) is what keeps it well posed on
+``|1 - grad h_v B(h) L_v x| >= mu_v`` (eq-xiuq) is what keeps it well posed on
 ``Omega*(1)``. :func:`simulate` integrates the loop with ``scipy.integrate.solve_ivp``
-and stops at an event when the state leaves the box of eq. hyper_rect.
+and stops at an event when the state leaves the box of eq-hyper-rect.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
+from . import _validation
 from ._validation import real_array
-from .designs import Design, _model
-from .models import TSModel
+from .models import TSModel, blend
 
 __all__ = [
     "COND_MAX",
@@ -34,6 +34,7 @@ __all__ = [
     "Gains",
     "SimulationResult",
     "closed_loop",
+    "closed_loop_field",
     "loop_matrix",
     "simulate",
     "solve_hdot",
@@ -88,12 +89,17 @@ class Gains:
 
 
 def _gains(model: TSModel, design: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``(K, L)`` of a Design or Gains, checked against the model's sizes."""
-    if not isinstance(design, (Design, Gains)):
+    """``(K, L)`` of a Design or Gains, checked against the model's sizes.
+
+    Any object with ``K`` and ``L`` attributes is accepted (this module knows the
+    designs only through these two arrays); one with a ``require_gains`` method (a
+    :class:`tsfuzzy.Design`) is asked first whether it has numbers.
+    """
+    if not (hasattr(design, "K") and hasattr(design, "L")):
         raise TypeError("design must be a tsfuzzy.Design or a tsfuzzy.simulation.Gains, "
                         f"got {type(design).__name__}")
-    if isinstance(design, Design):
-        design._require_numbers()
+    if hasattr(design, "require_gains"):
+        design.require_gains()
     r, n, m = model.r, model.n, model.m
     K = real_array("design.K", design.K)
     L = real_array("design.L", design.L)
@@ -109,14 +115,14 @@ def _loop(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray):
     h = model.memberships(x)
     G = model.gradients(x)
     Ah, Bh = model.A_of(h), model.B_of(h)
-    Kh = np.tensordot(h, K, axes=1)
+    Kh = blend(h, K)
     C = Bh @ (L @ x).T  # (n, r): column w is B(h) L_w x
     M = np.eye(model.r) - G @ C
     Acl0 = Ah + Bh @ Kh
     return M, G @ (Acl0 @ x), h, G, Acl0
 
 
-def loop_matrix(model: TSModel, design: Design | Gains, x: ArrayLike) -> np.ndarray:
+def loop_matrix(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
     """The matrix ``I_r - grad h(x) B(h) [L_1 x, ..., L_r x]`` of the algebraic loop.
 
     Parameters
@@ -146,9 +152,9 @@ def loop_matrix(model: TSModel, design: Design | Gains, x: ArrayLike) -> np.ndar
     >>> M.shape, bool(np.all(np.abs(np.diag(M)) >= 0.83))
     ((2, 2), True)
     """
-    model = _model(model)
+    model = _validation.check_model(model)
     K, L = _gains(model, design)
-    return _loop(model, K, L, model._state(x))[0]
+    return _loop(model, K, L, model.state(x))[0]
 
 
 def _solve(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -164,7 +170,7 @@ def _solve(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray) -> np.nd
     return np.linalg.solve(M, rhs)
 
 
-def solve_hdot(model: TSModel, design: Design | Gains, x: ArrayLike) -> np.ndarray:
+def solve_hdot(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
     """The membership derivatives ``hdot`` of the closed loop at ``x``, exactly.
 
     Solves ``(I_r - G C) hdot = G (A(h) + B(h) K(h)) x`` with ``G = grad h(x)`` and
@@ -200,23 +206,65 @@ def solve_hdot(model: TSModel, design: Design | Gains, x: ArrayLike) -> np.ndarr
     >>> hdot.shape, bool(abs(hdot.sum()) < 1e-12)  # the grades sum to one, so hdot to zero
     ((2,), True)
     """
-    model = _model(model)
+    model = _validation.check_model(model)
     K, L = _gains(model, design)
-    return _solve(model, K, L, model._state(x))
+    return _solve(model, K, L, model.state(x))
 
 
 def _field(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray):
     """``(xdot, hdot, u)`` at state ``x``."""
     hdot = _solve(model, K, L, x)
     h = model.memberships(x)
-    u = (np.tensordot(h, K, axes=1) + np.tensordot(hdot, L, axes=1)) @ x
+    u = (blend(h, K) + blend(hdot, L)) @ x
     xdot = model.A_of(h) @ x + model.B_of(h) @ u
     return xdot, hdot, u
 
 
-def closed_loop(model: TSModel, design: Design | Gains) -> Callable[[float, np.ndarray],
+def closed_loop_field(model: TSModel, design: Any, x: ArrayLike) -> tuple[np.ndarray, ...]:
+    """The closed loop at one state: ``(xdot, hdot, u)`` with the algebraic loop solved.
+
+    ``hdot`` solves the loop exactly (:func:`solve_hdot`), ``u = [K(h) + L(hdot)] x``
+    (eq-new-pdc) and ``xdot = A(h) x + B(h) u`` (eq-closed-loop-new).
+
+    Parameters
+    ----------
+    model : TSModel
+        With membership functions and gradients.
+    design : Design or Gains
+        Supplies ``K`` and ``L``, both (r, m, n).
+    x : (n,) array_like
+        The state.
+
+    Returns
+    -------
+    (xdot, hdot, u) : (n,), (r,), (m,) ndarrays
+
+    Raises
+    ------
+    AlgebraicLoopError
+        Where the loop is ill-posed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> ex = tsf.examples.doa_example()
+    >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
+    ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
+    >>> xdot, hdot, u = tsf.simulation.closed_loop_field(ex.model, gains, [0.5, 0.5])
+    >>> xdot.shape, hdot.shape, u.shape
+    ((2,), (2,), (1,))
+    >>> bool(np.allclose(xdot, ex.model.dynamics([0.5, 0.5], u)))
+    True
+    """
+    model = _validation.check_model(model)
+    K, L = _gains(model, design)
+    return _field(model, K, L, model.state(x))
+
+
+def closed_loop(model: TSModel, design: Any) -> Callable[[float, np.ndarray],
                                                                    np.ndarray]:
-    """The closed-loop vector field ``f(t, x) = xdot`` of eq. closed_loop_new.
+    """The closed-loop vector field ``f(t, x) = xdot`` of eq-closed-loop-new.
 
     Parameters
     ----------
@@ -243,7 +291,7 @@ def closed_loop(model: TSModel, design: Design | Gains) -> Callable[[float, np.n
     >>> f(0.0, np.array([0.5, 0.5])).shape
     (2,)
     """
-    model = _model(model)
+    model = _validation.check_model(model)
     K, L = _gains(model, design)
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
@@ -297,7 +345,7 @@ class SimulationResult:
     message: str
 
 
-def simulate(model: TSModel, design: Design | Gains, x0: ArrayLike,
+def simulate(model: TSModel, design: Any, x0: ArrayLike,
              t_span: tuple[float, float], t_eval: ArrayLike | None = None,
              box: ArrayLike | None = None, **solve_ivp_kwargs: Any) -> SimulationResult:
     """Integrate the closed loop with the exact algebraic-loop solution.
@@ -346,7 +394,7 @@ def simulate(model: TSModel, design: Design | Gains, x0: ArrayLike,
     >>> bool(np.linalg.norm(res.x[-1]) < 1e-2 * np.linalg.norm(res.x[0]))
     True
     """
-    model = _model(model)
+    model = _validation.check_model(model)
     K, L = _gains(model, design)
     x0 = real_array("x0", x0)
     if x0.shape != (model.n,):

@@ -1,0 +1,492 @@
+"""The one solve-and-certify path behind every design (private).
+
+A design names a :class:`~tsfuzzy.methods.Method`, the model data and the solver; this
+module poses the method's blocks with cvxpy, solves, reads the decision variables back,
+re-evaluates every block with numpy at those numbers, recovers the gains and applies the
+one acceptance rule of the book:
+
+* a block of a *strict* family (chapter 4's eq-theo-suff, the baselines, the strict part
+  of Theorem 3) must have its largest eigenvalue ``< -margin_tol``;
+* a block of any other family (Theorem 3's eq-omega1, eq-qii / eq-qij, eq-xiuq,
+  eq-lyapqf) must have it ``<= tol``;
+* the slack matrix must be invertible. The solver's status decides nothing.
+
+Two problem forms exist. The *bounded* form (the global conditions: every block
+``G <= t I``, every decision entry in ``[-1, 1]``, minimise ``t``; feasible iff ``t* < 0``)
+keeps the model data as ``cvxpy.Parameter`` (DPP), so one compiled problem serves every
+model of the same structure. The *log det* form (Theorem 3: strict blocks
+``<= -eps I``, the others ``<= 0``, maximise ``log det H``) holds its data as constants.
+
+Compiled problems live in one bounded LRU cache. With Clarabel a parametric problem is
+re-solved on the fast path: cvxpy's stored parameter-to-data map (``ParamConeProg``) is
+applied to the new parameter vector and Clarabel is called directly. That reads cvxpy
+internals, so it is checked against cvxpy's own data when it is set up and any failure
+falls back to ``problem.solve``; ``tests/test_backend.py`` compares the two on random
+problems of every method. Every solver warning is handled here and nowhere else, and no
+solver exception reaches a caller: it becomes a failed :class:`Outcome`.
+"""
+
+from __future__ import annotations
+
+import threading
+import warnings
+from collections import OrderedDict, namedtuple
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from . import methods as _methods
+from .lmis import BlockLabel, VariableSpec
+
+CLARABEL = "CLARABEL"
+#: Options given to a solver unless the caller overrides them.
+SOLVER_DEFAULTS: dict[str, dict[str, Any]] = {
+    "SCS": {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 5000},
+}
+CACHE_SIZE = 64
+
+CacheInfo = namedtuple("CacheInfo", ["hits", "misses", "size", "maxsize"])
+
+
+def solver_name(solver: Any) -> str:
+    """``None`` -> Clarabel; a name of an installed cvxpy solver, upper-cased; or raise."""
+    if solver is None:
+        return CLARABEL
+    if not isinstance(solver, str):
+        raise TypeError(f"solver must be a cvxpy solver name such as 'SCS', or None, got "
+                        f"{type(solver).__name__}")
+    name = solver.upper()
+    if name not in cp.installed_solvers():
+        raise ValueError(f"solver {solver!r} is not installed; cvxpy has "
+                         f"{sorted(cp.installed_solvers())}")
+    return name
+
+
+# -- the problem a design asks for ------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Formulation:
+    """What to compile: a method at sizes ``(r, n, m)``, its data and its form.
+
+    ``parameters`` names the data entries that are ``cvxpy.Parameter`` (their shapes are
+    read from the first values); every other entry of ``data`` is a constant and must be
+    part of ``structure`` (the cache key) unless ``cache`` is False.
+    """
+
+    method: _methods.Method
+    r: int
+    n: int
+    m: int
+    data: dict
+    parameters: tuple[str, ...]
+    structure: tuple
+    objective: str = "bounded"      # or "logdet"
+    eps: float = 0.0                # margin of the strict families in the log det form
+    svec: bool = False              # symmetric variables by their upper triangle
+    cache: bool = True
+
+    def key(self) -> tuple:
+        return (self.method.name, self.r, self.n, self.m, self.objective, self.eps,
+                self.svec, self.parameters) + self.structure
+
+
+def model_data(model: Any, alpha: float | None) -> dict:
+    """``A``, ``B``, ``alpha A``, ``alpha B`` (lists of r arrays) and ``alpha``."""
+    a = 0.0 if alpha is None else float(alpha)
+    return {"A": list(model.A), "B": list(model.B), "aA": [a * x for x in model.A],
+            "aB": [a * x for x in model.B], "alpha": a}
+
+
+def _duplication(n: int) -> np.ndarray:
+    """``D`` with ``vec(S) = D svec(S)`` (column-major ``vec``, upper-triangle ``svec``)."""
+    D = np.zeros((n * n, n * (n + 1) // 2))
+    k = 0
+    for j in range(n):
+        for i in range(j + 1):
+            D[i + j * n, k] = 1.0
+            D[j + i * n, k] = 1.0
+            k += 1
+    return D
+
+
+def _group(specs: list[VariableSpec], make: Callable[[VariableSpec], Any]) -> dict:
+    V: dict[str, Any] = {}
+    for spec in specs:
+        if spec.index is None:
+            V[spec.name] = make(spec)
+        else:
+            V.setdefault(spec.name, []).append(make(spec))
+    return V
+
+
+# -- compiled problems ------------------------------------------------------------------
+
+class _Compiled:
+    """One cvxpy problem of a :class:`Formulation`, re-solvable with new parameters."""
+
+    def __init__(self, form: Formulation) -> None:
+        self.lock = threading.Lock()
+        self.form = form
+        self.specs = form.method.variables(form.r, form.n, form.m)
+        self.params: dict[int, tuple[str, int | None]] = {}
+        data = {k: self._parameter(k, v) if k in form.parameters else v
+                for k, v in form.data.items()}
+        self.leaves: list[cp.Variable] = []
+        V = _group(self.specs, self._variable)
+        self.t = cp.Variable(name="t") if form.objective == "bounded" else None
+        constraints = self._constraints(form.method.blocks(V, data, cp.bmat))
+        if form.objective == "bounded":
+            for leaf in self.leaves:
+                constraints += [leaf <= 1, leaf >= -1]
+            self.problem = cp.Problem(cp.Minimize(self.t), constraints)
+        else:
+            self.problem = cp.Problem(cp.Maximize(cp.log_det(V["H"])), constraints)
+        if form.parameters and not self.problem.is_dpp():  # pragma: no cover - a bug
+            raise RuntimeError("internal error: the LMI problem is not DPP")
+        self.fast: _FastPath | None = None
+        self.fast_error = ""
+
+    def _parameter(self, name: str, value: Any) -> Any:
+        def make(v: Any, idx: int | None) -> cp.Parameter:
+            arr = np.asarray(v, dtype=float)
+            p = cp.Parameter(arr.shape, nonneg=bool(name in ("alpha", "phi")))
+            self.params[p.id] = (name, idx)
+            return p
+        if isinstance(value, list):
+            return [make(v, i) for i, v in enumerate(value)]
+        return make(value, None)
+
+    def _variable(self, spec: VariableSpec) -> Any:
+        rows, cols = spec.shape
+        if spec.symmetric and self.form.svec:
+            leaf = cp.Variable(rows * (rows + 1) // 2)
+            expr = cp.reshape(_duplication(rows) @ leaf, (rows, rows), order="F")
+        else:
+            leaf = cp.Variable((rows, cols), symmetric=spec.symmetric)
+            expr = leaf
+        self.leaves.append(leaf)
+        return expr
+
+    def _constraints(self, families: dict) -> list:
+        out = []
+        strict = self.form.method.strict
+        for fam, blocks in families.items():
+            for _, G in blocks:
+                s = G.shape[0]
+                if self.form.objective == "bounded":
+                    out.append(self.t * np.eye(s) - G >> 0 if self.form.svec
+                               else self.t * np.eye(s) - 0.5 * (G + G.T) >> 0)
+                elif fam in strict:
+                    out.append(0.5 * (G + G.T) << -self.form.eps * np.eye(s))
+                else:
+                    out.append(0.5 * (G + G.T) << 0)
+        return out
+
+    def parameter_values(self, data: dict) -> dict[int, np.ndarray]:
+        """Map parameter ids to their values in ``data``."""
+        out = {}
+        for pid, (name, idx) in self.params.items():
+            v = data[name] if idx is None else data[name][idx]
+            out[pid] = np.asarray(v, dtype=float)
+        return out
+
+    def set_parameters(self, values: dict[int, np.ndarray]) -> None:
+        for p in self.problem.parameters():
+            p.value = values[p.id]
+
+    def solve(self, data: dict, solver: str, options: dict,
+              fast: bool = True) -> tuple[str, float, float, dict | None, str]:
+        """``(status, solve_time, objective, values, message)``; never raises."""
+        values_in = self.parameter_values(data)
+        opts = dict(options)
+        with self.lock:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    if fast and solver == CLARABEL and self.form.svec and self.params:
+                        path = self._fast_path(values_in)
+                        if path is not None:
+                            status, solve_time, x = path.solve(values_in, opts)
+                            return self._read(status, solve_time, x, path.value)
+                    return self._solve_cvxpy(values_in, solver, opts)
+            except Exception as exc:  # noqa: BLE001 - no solver exception reaches a caller
+                return "solver_error", float("nan"), float("nan"), None, \
+                    f"the solver failed ({solver}): {type(exc).__name__}: {exc}"
+
+    def _fast_path(self, values_in: dict) -> _FastPath | None:
+        if self.fast is None and not self.fast_error:
+            self.set_parameters(values_in)
+            try:
+                self.fast = _FastPath(self)
+            except Exception as exc:  # noqa: BLE001 - any failure means: use problem.solve
+                self.fast_error = f"{type(exc).__name__}: {exc}"
+        return self.fast
+
+    def _solve_cvxpy(self, values_in: dict, solver: str, opts: dict) -> tuple:
+        self.set_parameters(values_in)
+        # cvxpy warm-starts by default from the previous solve of this compiled problem,
+        # which would make an answer depend on the order of the calls
+        warm = bool(opts.pop("warm_start", False))
+        self.problem.solve(solver=solver, warm_start=warm, **opts)
+        status = str(self.problem.status)
+        stats = self.problem.solver_stats
+        solve_time = float(stats.solve_time) if stats is not None and \
+            stats.solve_time is not None else float("nan")
+        if any(leaf.value is None for leaf in self.leaves):
+            return self._read(status, solve_time, None, None)
+        return self._read(status, solve_time, True,
+                          lambda leaf, _: np.asarray(leaf.value, dtype=float))
+
+    def _read(self, status: str, solve_time: float, x: Any,
+              value: Callable | None) -> tuple:
+        if x is None:
+            return status, solve_time, float("nan"), None, \
+                f"the solver returned no point (status {status})"
+        values: dict[str, Any] = {}
+        for spec, leaf in zip(self.specs, self.leaves):
+            val = np.array(value(leaf, x), dtype=float)
+            if spec.symmetric:
+                if self.form.svec:
+                    val = (_duplication(spec.shape[0]) @ val).reshape(spec.shape, order="F")
+                else:
+                    val = 0.5 * (val + val.T)
+            if spec.index is None:
+                values[spec.name] = val
+            else:
+                values.setdefault(spec.name, []).append(val)
+        values = {k: (np.stack(v) if isinstance(v, list) else v) for k, v in values.items()}
+        if not all(np.all(np.isfinite(v)) for v in values.values()):
+            return status, solve_time, float("nan"), None, \
+                f"the solver returned NaN (status {status})"
+        t_opt = float("nan") if self.t is None else \
+            float(np.asarray(value(self.t, x)).reshape(-1)[0])
+        return status, solve_time, t_opt, values, ""
+
+
+class _FastPath:
+    """Re-solve a compiled DPP problem by calling Clarabel on re-parametrised data.
+
+    cvxpy stores, for a DPP problem, a sparse map from the parameter vector to the
+    values of the solver's constraint matrix (with a fixed sparsity pattern). Applying
+    it is one sparse product; everything else about the data (cones, objective) is
+    fixed for the compiled structure.
+    """
+
+    def __init__(self, prob: _Compiled) -> None:
+        import clarabel
+        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
+            CLARABEL as CLARABEL_SOLVER,
+        )
+        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
+        from scipy import sparse
+
+        self._clarabel = clarabel
+        self._status_map = CLARABEL_SOLVER.STATUS_MAP
+        self._parse_opts = CLARABEL_SOLVER.parse_solver_opts
+        self._sparse = sparse
+        data, _, _ = prob.problem.get_problem_data(cp.CLARABEL)
+        pp = data[cp.settings.PARAM_PROB]
+        if pp.P is not None or pp.lb_tensor is not None or pp.ub_tensor is not None:
+            raise RuntimeError("unexpected problem form")
+        reduced = pp.reduced_A
+        reduced.cache(keep_zeros=True)
+        if reduced.problem_data_index is None:
+            raise RuntimeError("no parametric data")
+        self.reduced_mat = reduced.reduced_mat.tocsr()
+        indices, indptr, shape = reduced.problem_data_index
+        self.nvar = nvar = pp.x.size
+        self.nrows = shape[0]
+        self.split = split = indptr[nvar]
+        self.A_indices = np.asarray(indices[:split])
+        self.A_indptr = np.asarray(indptr[:nvar + 1])
+        self.b_rows = np.asarray(indices[split:])
+        self.param_cols = [(p.id, pp.param_id_to_col[p.id], p.size)
+                           for p in prob.problem.parameters()]
+        self.const_col = pp.param_id_to_col[-1]
+        self.param_size = pp.total_param_size
+        self.q = np.asarray(data[cp.settings.C], dtype=float)
+        self.P = sparse.csc_matrix((nvar, nvar))
+        self.cones = dims_to_solver_cones(data["dims"])
+        self.slices = {leaf.id: (pp.var_id_to_col[leaf.id], leaf.size)
+                       for leaf in prob.leaves + [prob.t]}
+        # sanity check against cvxpy's own data at the current parameter values
+        A_fast, b_fast = self.data({p.id: p.value for p in prob.problem.parameters()})
+        if (abs(A_fast - data[cp.settings.A]).max() > 1e-12
+                or np.abs(b_fast - data[cp.settings.B]).max() > 1e-12):
+            raise RuntimeError("re-parametrised data differ from cvxpy's")
+
+    def data(self, values: dict[int, np.ndarray]) -> tuple[Any, np.ndarray]:
+        theta = np.zeros(self.param_size + 1)
+        for pid, col, size in self.param_cols:
+            theta[col:col + size] = np.ravel(values[pid], order="F")
+        theta[self.const_col] = 1.0
+        vals = self.reduced_mat @ theta
+        A = self._sparse.csc_matrix((-vals[:self.split], self.A_indices, self.A_indptr),
+                                    shape=(self.nrows, self.nvar))
+        b = np.zeros(self.nrows)
+        np.add.at(b, self.b_rows, vals[self.split:])
+        return A, b
+
+    def solve(self, values: dict[int, np.ndarray],
+              opts: dict) -> tuple[str, float, np.ndarray | None]:
+        A, b = self.data(values)
+        settings = self._parse_opts(False, opts)
+        solver = self._clarabel.DefaultSolver(self.P, self.q, A, b, self.cones, settings)
+        sol = solver.solve()
+        status = self._status_map.get(str(sol.status), "solver_error")
+        x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
+        if x is not None and (x.size != self.nvar or not np.all(np.isfinite(x))):
+            x = None
+        return status, float(sol.solve_time), x
+
+    def value(self, leaf: cp.Variable, x: np.ndarray) -> np.ndarray:
+        col, size = self.slices[leaf.id]
+        return x[col:col + size].reshape(leaf.shape, order="F")
+
+
+# -- the cache --------------------------------------------------------------------------
+
+_cache: OrderedDict[tuple, _Compiled] = OrderedDict()
+_cache_lock = threading.Lock()
+_stats = {"hits": 0, "misses": 0}
+
+
+def compiled(form: Formulation) -> _Compiled:
+    """The compiled problem of ``form``, from the cache or built (and cached)."""
+    if not form.cache:
+        with _cache_lock:
+            _stats["misses"] += 1
+        return _Compiled(form)
+    key = form.key()
+    with _cache_lock:
+        if key in _cache:
+            _cache.move_to_end(key)
+            _stats["hits"] += 1
+            return _cache[key]
+        _stats["misses"] += 1
+    prob = _Compiled(form)
+    with _cache_lock:
+        _cache[key] = prob
+        while len(_cache) > CACHE_SIZE:
+            _cache.popitem(last=False)
+    return prob
+
+
+def clear_cache() -> None:
+    with _cache_lock:
+        _cache.clear()
+        _stats.update(hits=0, misses=0)
+
+
+def cache_info() -> CacheInfo:
+    with _cache_lock:
+        return CacheInfo(_stats["hits"], _stats["misses"], len(_cache), CACHE_SIZE)
+
+
+# -- the numpy certificate --------------------------------------------------------------
+
+def np_bmat(rows: list[list[np.ndarray]]) -> np.ndarray:
+    """``numpy.block`` for a list of rows of 2-D arrays, without its generality (faster)."""
+    return np.concatenate([np.concatenate(row, axis=1) for row in rows], axis=0)
+
+
+def as_lists(values: dict[str, np.ndarray], specs: list[VariableSpec]) -> dict:
+    """Stacked families of variables (``T``, ``S``, ...) as lists, the others as they are."""
+    families = {s.name for s in specs if s.index is not None}
+    return {k: (list(v) if k in families else v) for k, v in values.items()}
+
+
+def margins(blocks: list[tuple[BlockLabel, np.ndarray]]) -> dict[BlockLabel, float]:
+    """Largest eigenvalue of the symmetric part of each block (one batched call per size)."""
+    by_size: dict[int, list[int]] = {}
+    mats = [np.asarray(G, dtype=float) for _, G in blocks]
+    for k, G in enumerate(mats):
+        by_size.setdefault(G.shape[0], []).append(k)
+    top = np.empty(len(mats))
+    for idx in by_size.values():
+        stack = np.stack([mats[k] for k in idx])
+        stack = 0.5 * (stack + np.transpose(stack, (0, 2, 1)))
+        top[idx] = np.linalg.eigvalsh(stack)[:, -1]
+    return {label: float(v) for (label, _), v in zip(blocks, top)}
+
+
+def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
+             m: int) -> dict[str, list]:
+    """Every block of ``method`` at numpy values, by family."""
+    V = as_lists(values, method.variables(r, n, m))
+    return method.blocks(V, data, np_bmat)
+
+
+@dataclass
+class Outcome:
+    """A solved and certified condition: what every design result is made of."""
+
+    status: str
+    solve_time: float
+    objective: float
+    values: dict = field(default_factory=dict)
+    message: str = ""
+    feasible: bool = False
+    margin: float = float("nan")
+    block_margins: dict = field(default_factory=dict)
+    family_margins: dict = field(default_factory=dict)
+    K: np.ndarray | None = None
+    L: np.ndarray | None = None
+    P: np.ndarray | None = None
+
+
+def _certify(out: Outcome, method: _methods.Method, margin_tol: float, tol: float) -> None:
+    """The acceptance rule: strict families ``< -margin_tol``, the others ``<= tol``."""
+    strict = [f for f in out.family_margins if f in method.strict]
+    out.margin = max(out.family_margins[f] for f in strict)
+    worst_strict = max((lab for lab in out.block_margins if _family_of(lab, method) in strict),
+                       key=out.block_margins.get)
+    loose = [f for f in out.family_margins
+             if f not in method.strict and out.family_margins[f] > tol]
+    if out.message:
+        return
+    if not out.margin < -margin_tol:
+        out.message = (f"infeasible: the largest LMI eigenvalue is {out.margin:.3g} "
+                       f"(block {worst_strict}) with solver status {out.status}; "
+                       f"feasibility needs < {-margin_tol:g}")
+    elif loose:
+        out.message = ("infeasible: " + ", ".join(
+            f"{f} margin {out.family_margins[f]:.3g}" for f in loose)
+            + f" > tol = {tol:g} (solver status {out.status})")
+    else:
+        out.feasible = True
+
+
+def _family_of(label: BlockLabel, method: _methods.Method) -> str:
+    return label.group if label.group is not None else method.strict[0]
+
+
+def solve_and_certify(form: Formulation, solver: str, options: dict, *,
+                      margin_tol: float, tol: float = 0.0, fast: bool = True) -> Outcome:
+    """Compile (or reuse), solve, read back, re-evaluate with numpy, recover, decide."""
+    method, r, n, m = form.method, form.r, form.n, form.m
+    status, solve_time, t_opt, values, message = compiled(form).solve(
+        form.data, solver, options, fast=fast)
+    nan_g = np.full((r, m, n), np.nan)
+    out = Outcome(status, solve_time, t_opt, values or {}, message,
+                  K=nan_g, L=nan_g.copy() if method.derivative_gain else np.zeros((r, m, n)),
+                  P=np.full((r, n, n), np.nan))
+    if values is None:
+        return out
+    families = evaluate(method, values, form.data, r, n, m)
+    grouped = len(families) > 1
+    for fam, blocks in families.items():
+        bm = margins(blocks)
+        out.block_margins.update({(lab.in_group(fam) if grouped else lab): v
+                                  for lab, v in bm.items()})
+        out.family_margins[fam] = max(bm.values()) if bm else float("-inf")
+    try:
+        out.K, out.L, out.P = method.recover(values, r, n, m)
+    except np.linalg.LinAlgError:
+        out.L = nan_g.copy()
+        out.message = "the returned slack matrix is singular: no gains can be recovered"
+    _certify(out, method, margin_tol, tol)
+    return out

@@ -1,0 +1,376 @@
+"""The result objects of the designs and certificates.
+
+:class:`Design` (Theorem 2 of chapter 4 and the baselines), :class:`LocalDesign` (Theorem 3
+of chapter 5), :class:`DecreaseCheck` (the sampled decrease of eq-der-lyap-fuzzy-new-cl)
+and :class:`AuditResult` (chapter 6's audit of a local design, with the points where a
+check fails), and the tolerances of the book's acceptance rule.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .models import TSModel
+
+__all__ = ["EPS", "FAMILY_TOL", "MARGIN_TOL", "AuditResult", "DecreaseCheck", "Design",
+           "LocalDesign"]
+
+#: A global design is feasible iff every block's largest eigenvalue is ``< -MARGIN_TOL``.
+MARGIN_TOL = 1e-9
+#: Margin by which the strict inequalities of eq-theo-suff are posed in Theorem 3
+#: (``<= -EPS I``).
+EPS = 1e-6
+#: Tolerance on the non-strict families of Theorem 3 (eq-omega1, eq-qii / eq-qij,
+#: eq-xiuq, eq-lyapqf) in the numpy certificate.
+FAMILY_TOL = 1e-7
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """Result of an LMI design.
+
+    Attributes
+    ----------
+    method : str
+        ``"quadratic"``, ``"nullsum"``, ``"global"`` or ``"global-noL"``.
+    feasible : bool
+        True only if the numpy re-evaluation of every LMI block at the returned numbers
+        gives a largest eigenvalue ``margin < -margin_tol``.
+    K : (r, m, n) ndarray
+        PDC gains, ``u = sum_i h_i K_i x + ...`` (NaN if the solver returned nothing).
+    L : (r, m, n) ndarray
+        Derivative gains, ``L(hdot) = sum_k hdot_k L_k`` (zeros without derivative gain).
+    P : (r, n, n) ndarray
+        Lyapunov matrices, ``V = x' P(h) x`` (all equal for the quadratic design).
+    margin : float
+        Largest eigenvalue over every LMI block (the condition asks for all < 0), or
+        ``nan`` when there are no numbers to evaluate.
+    status : str
+        The solver's status, or ``"solver_error"``.
+    solve_time : float
+        Clarabel's own solve time in seconds (``nan`` on a solver error).
+    wall_time : float
+        Wall time of the whole design call in seconds (set-up, solve and certificate).
+    objective : float
+        The optimal ``t`` of the bounded form (``nan`` if none).
+    variables : dict of str to ndarray
+        The raw decision variables (``T``, ``R``, ``S``, ``U``, ``Y``, or ``X``, ``M``), each a
+        single array or a stacked ``(r, ...)`` array.
+    block_margins : dict of BlockLabel to float
+        Largest eigenvalue of each LMI block, by label (a ``str`` that carries the block's
+        family and indices, :class:`tsfuzzy.lmis.BlockLabel`).
+    message : str
+        Why a design is infeasible, or ``""``.
+    alpha : float or None
+        The scalar of Theorem 1 (None for the quadratic design).
+    vertices : (p, r) ndarray or None
+        The derivative vertices the condition was posed on.
+    model : TSModel
+        The model the design was made for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    >>> d.method, d.feasible, d.K.shape, d.L.shape, d.P.shape
+    ('quadratic', True, (2, 1, 2), (2, 1, 2), (2, 2, 2))
+    >>> bool(np.allclose(d.P[0], d.P[1])), bool(d.margin < 0)
+    (True, True)
+    >>> d.K_of([0.5, 0.5]).shape, d.control([1.0, 0.0], hdot=[0.0, 0.0], h=[0.5, 0.5]).shape
+    ((1, 2), (1,))
+    """
+
+    method: str
+    feasible: bool
+    K: np.ndarray
+    L: np.ndarray
+    P: np.ndarray
+    margin: float
+    status: str
+    solve_time: float
+    wall_time: float
+    objective: float
+    variables: dict[str, np.ndarray]
+    block_margins: dict[str, float]
+    message: str
+    alpha: float | None
+    vertices: np.ndarray | None
+    model: TSModel = field(repr=False)
+
+    def __repr__(self) -> str:
+        return (f"Design(method={self.method!r}, feasible={self.feasible}, "
+                f"margin={self.margin:.3g}, status={self.status!r}, "
+                f"r={self.model.r}, n={self.model.n}, m={self.model.m})")
+
+    @property
+    def has_gains(self) -> bool:
+        """bool: whether the design returned numbers (gains may be evaluated)."""
+        return not np.isnan(self.K).any()
+
+    def require_gains(self) -> None:
+        """Raise a ``ValueError`` saying why if the design has no gains.
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+        >>> d.require_gains() is None, d.has_gains
+        (True, True)
+        """
+        if not self.has_gains:
+            raise ValueError(f"this {self.method} design has no gains "
+                             f"({self.message or self.status})")
+
+    def K_of(self, h: ArrayLike) -> np.ndarray:
+        """``K(h) = sum_i h_i K_i``, shape (m, n)."""
+        self.require_gains()
+        return np.tensordot(self.model.weights(h), self.K, axes=1)
+
+    def L_of(self, hdot: ArrayLike) -> np.ndarray:
+        """``L(hdot) = sum_k hdot_k L_k``, shape (m, n)."""
+        self.require_gains()
+        return np.tensordot(self.model.weights(hdot, "hdot"), self.L, axes=1)
+
+    def P_of(self, h: ArrayLike) -> np.ndarray:
+        """``P(h) = sum_i h_i P_i``, shape (n, n); also used for ``P(hdot)``."""
+        self.require_gains()
+        return np.tensordot(self.model.weights(h), self.P, axes=1)
+
+    def control(self, x: ArrayLike, hdot: ArrayLike, h: ArrayLike | None = None) -> np.ndarray:
+        """The control law ``u = [K(h) + L(hdot)] x`` (eq-new-pdc).
+
+        Parameters
+        ----------
+        x : (n,) array_like
+            State.
+        hdot : (r,) array_like
+            Time derivative of the membership grades (ignored when ``L = 0``, but its
+            shape is still checked).
+        h : (r,) array_like, optional
+            Membership grades; by default ``model.memberships(x)``.
+
+        Returns
+        -------
+        (m,) ndarray
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> d = tsf.design_global(tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04,
+        ...                       phi=1.0)
+        >>> u = d.control([1.0, 0.0], hdot=[0.5, -0.5], h=[0.5, 0.5])
+        >>> u.shape, bool(u[0] == (d.K_of([0.5, 0.5]) + d.L_of([0.5, -0.5]))[0, 0])
+        ((1,), True)
+        """
+        x = self.model.state(x)
+        if h is None:
+            h = self.model.memberships(x)
+        return (self.K_of(h) + self.L_of(hdot)) @ x
+
+
+@dataclass(frozen=True)
+class DecreaseCheck:
+    """Outcome of :func:`check_decrease`.
+
+    Attributes
+    ----------
+    ok : bool
+        Both ``max_decrease < 0`` and ``min_P > 0``.
+    max_decrease : float
+        Largest eigenvalue of ``A_cl' P(h) + P(h) A_cl + P(hdot)`` over the samples.
+    min_P : float
+        Smallest eigenvalue of ``P(h)`` over the samples.
+    n_h : int
+        Number of membership vectors ``h`` sampled.
+    n_hdot : int
+        Number of derivative vectors ``hdot`` (the polytope's vertices).
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> d = tsf.design_global(tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04, phi=1.0)
+    >>> c = tsf.check_decrease(d, n_samples=20)
+    >>> c.ok, c.n_h, c.n_hdot  # 2 vertices + 1 edge midpoint + 20 random h; 2 vertices of D_p
+    (True, 23, 2)
+    >>> bool(c.max_decrease < 0 < c.min_P)
+    True
+    """
+
+    ok: bool
+    max_decrease: float
+    min_P: float
+    n_h: int
+    n_hdot: int
+
+
+@dataclass(frozen=True, eq=False)
+class LocalDesign(Design):
+    """Result of :func:`design_local`: a :class:`tsfuzzy.designs.Design` with Theorem 3's extras.
+
+    The fields of :class:`tsfuzzy.designs.Design` keep their meaning, except that ``objective``
+    is ``log det H`` and ``margin`` is the largest eigenvalue over the strict family
+    eq. theo_suff (``block_margins`` holds every block of every family).
+
+    Attributes
+    ----------
+    H : (n, n) ndarray
+        The matrix whose ellipse ``{x'H^{-1}x <= 1}`` lies inside ``Omega*(1)``.
+    log_det_H : float
+        ``log det H`` at the returned numbers (``nan`` if none).
+    family_margins : dict of str to float
+        Largest eigenvalue of each family of :data:`tsfuzzy.local.FAMILIES` (``nan`` if none).
+    phi : (r,) ndarray
+        The bounds ``|hdot_v| <= phi_v``.
+    mu : (r,) ndarray or None
+        The bounds ``|1 - grad h_v B(h) L_v x| >= mu_v`` (None without derivative gain).
+    xbar : (n,) ndarray
+        The state box.
+    zeta : list of (s_v, n) ndarray
+        The gradient vertices.
+    eps : float
+        The margin with which eq. theo_suff was posed (``<= -eps I``, ``T_i >= eps I``).
+    tol : float
+        The tolerance on the non-strict families in the certificate.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> ex = tsf.examples.doa_example()
+    >>> d = tsf.design_local(ex.model, 0.006, 28.5, 0.83, ex.xbar, ex.zeta)
+    >>> isinstance(d, tsf.Design), d.method
+    (True, 'local')
+    >>> d.phi, d.mu, sorted(d.family_margins)
+    (array([28.5, 28.5]), array([0.83, 0.83]), ['Q', 'X', 'lyapQF', 'omega1', 'theo_suff'])
+    >>> bool(np.isclose(d.log_det_H, np.linalg.slogdet(d.H)[1]))
+    True
+    """
+
+    H: np.ndarray = None
+    log_det_H: float = float("nan")
+    family_margins: dict = None
+    phi: np.ndarray = None
+    mu: np.ndarray | None = None
+    xbar: np.ndarray = None
+    zeta: list = None
+    eps: float = EPS
+    tol: float = FAMILY_TOL
+
+    def __repr__(self) -> str:
+        return (f"LocalDesign(method={self.method!r}, feasible={self.feasible}, "
+                f"log_det_H={self.log_det_H:.4g}, margin={self.margin:.3g}, "
+                f"status={self.status!r})")
+
+
+@dataclass(frozen=True)
+class AuditResult:
+    """Outcome of :func:`audit`.
+
+    Attributes
+    ----------
+    ok : bool
+        No violation of any kind, no ill-posed loop, and ``Omega*(1)`` inside the box.
+    n_points : int
+        Points audited (grid nodes of the component and boundary vertices).
+    max_vdot : float
+        Largest ``Vdot`` (must be < 0).
+    max_vdot_rate : float
+        Largest ``Vdot / V`` (scale-free; must be < 0).
+    share_vdot : float
+        Share of points with ``Vdot >= 0``.
+    max_abs_hdot : (r,) ndarray
+        Largest ``|hdot_v|`` per rule (must be ``<= phi_v``).
+    share_hdot : float
+        Share of points where some ``|hdot_v| > phi_v``.
+    min_loop_factor : (r,) ndarray
+        Smallest ``|1 - grad h_v B(h) L_v x|`` per rule (must be ``>= mu_v``).
+    share_mu : float
+        Share of points where some ``|1 - grad h_v B(h) L_v x| < mu_v`` (0 if ``mu`` is None).
+    min_P : float
+        Smallest eigenvalue of ``P(h(x))`` over the points.
+    loop_failures : int
+        Points where the algebraic loop is ill-posed.
+    inside_box : bool
+        Whether the component of ``Omega*(1)`` stays clear of the box's edge.
+    area : float
+        Polygon area of ``Omega*(1)`` at the audit's resolution.
+    phi, mu : (r,) ndarray (``mu`` may be None)
+    points : (N, n) ndarray
+        The audited points, one per row.
+    failing : dict of str to (N,) bool ndarray
+        Where each check fails: ``"vdot"`` (``Vdot >= 0``), ``"hdot"`` (some
+        ``|hdot_v| > phi_v``), ``"mu"`` (some ``|1 - grad h_v B(h) L_v x| < mu_v``),
+        ``"loop"`` (the algebraic loop is ill-posed) and ``"P"`` (``P(h(x))`` not > 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> ex = tsf.examples.doa_example()
+    >>> gains = tsf.simulation.Gains(
+    ...     K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
+    ...     L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]),
+    ...     P=np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]]))
+    >>> result = tsf.doa.audit(ex.model, gains, phi=28.5, mu=0.83, xbar=ex.xbar,
+    ...                        resolution=21)
+    >>> result.max_abs_hdot.shape, result.loop_failures, result.share_vdot
+    ((2,), 0, 0.0)
+    >>> bool(result.max_vdot < 0), bool(np.all(result.min_loop_factor >= 0.83))
+    (True, True)
+    >>> sorted(result.failing), result.points.shape[1], int(result.failing_points().shape[0])
+    (['P', 'hdot', 'loop', 'mu', 'vdot'], 2, 0)
+    """
+
+    ok: bool
+    n_points: int
+    max_vdot: float
+    max_vdot_rate: float
+    share_vdot: float
+    max_abs_hdot: np.ndarray
+    share_hdot: float
+    min_loop_factor: np.ndarray
+    share_mu: float
+    min_P: float
+    loop_failures: int
+    inside_box: bool
+    area: float
+    phi: np.ndarray
+    mu: np.ndarray | None
+    points: np.ndarray = field(default=None, repr=False)
+    failing: dict = field(default=None, repr=False)
+
+    def failing_points(self, check: str | None = None) -> np.ndarray:
+        """The audited points where ``check`` fails (any check if None), shape (k, n).
+
+        Parameters
+        ----------
+        check : {"vdot", "hdot", "mu", "loop", "P"}, optional
+            One check of :attr:`failing`.
+
+        Returns
+        -------
+        (k, n) ndarray
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import tsfuzzy as tsf
+        >>> ex = tsf.examples.doa_example()
+        >>> gains = tsf.simulation.Gains(K=np.zeros((2, 1, 2)), L=np.zeros((2, 1, 2)),
+        ...                              P=np.stack([np.eye(2)] * 2))
+        >>> result = tsf.doa.audit(ex.model, gains, phi=28.5, xbar=ex.xbar, resolution=21)
+        >>> result.ok, result.failing_points("vdot").shape[1]
+        (False, 2)
+        """
+        if check is None:
+            mask = np.any(np.stack(list(self.failing.values())), axis=0)
+        elif check in self.failing:
+            mask = self.failing[check]
+        else:
+            raise ValueError(f"check must be one of {sorted(self.failing)} or None, got "
+                             f"{check!r}")
+        return self.points[mask]
