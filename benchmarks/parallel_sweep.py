@@ -7,11 +7,10 @@ once with ``executor=concurrent.futures.ProcessPoolExecutor(2)``. Prints both wa
 the speed-up, and whether the two grids are identical.
 
 It also checks the claim that the compiled cvxpy problem is built once per worker
-process: every process counts, by a wrapper installed at run time around the package's
-internal problem constructor (``tsfuzzy.designs._Compiled``; the package itself is not
-modified), how many problems it compiles and how many designs it solves. The problem cache
-is cleared before each run, so a process that compiles each of the four structures once
-reports four compilations.
+process, from the package's own counters (:func:`tsfuzzy.designs.problem_cache_info`:
+every design asks the cache once; a miss is one compilation). Each process starts with an
+empty cache, so a process that compiles each of the four structures once reports four
+compilations. After the sweep, a few short tasks ask the workers for their counters.
 
 Run:  .venv/bin/python benchmarks/parallel_sweep.py [--side N] [--workers W]
 """
@@ -21,60 +20,22 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
 import numpy as np
 
 import tsfuzzy as tsf
-from tsfuzzy import designs, regions
+from tsfuzzy import regions
 
 ALPHA, PHI = 0.04, 1.0
 
 
-def _install_counters(folder: str) -> None:
-    """Count compilations and designs of this process in ``folder/<pid>.txt``.
-
-    Used as the worker initializer, and in the parent process for the serial run.
-    """
-    if getattr(designs._Compiled, "_counting", False):
-        return
-    log = Path(folder) / f"{os.getpid()}.txt"
-    init, design_method = designs._Compiled.__init__, regions.design_method
-
-    def counted_init(self, *args, **kwargs):
-        with log.open("a") as f:
-            f.write("compile\n")
-        init(self, *args, **kwargs)
-
-    def counted_design(*args, **kwargs):
-        with log.open("a") as f:
-            f.write("design\n")
-        return design_method(*args, **kwargs)
-
-    designs._Compiled.__init__ = counted_init
-    designs._Compiled._counting = True
-    designs._Compiled._original_init = init
-    regions.design_method = counted_design
-    regions._original_design_method = design_method
-
-
-def _remove_counters() -> None:
-    if getattr(designs._Compiled, "_counting", False):
-        designs._Compiled.__init__ = designs._Compiled._original_init
-        designs._Compiled._counting = False
-        regions.design_method = regions._original_design_method
-
-
-def _read_counts(folder: str) -> dict[int, dict[str, int]]:
-    out = {}
-    for path in sorted(Path(folder).glob("*.txt")):
-        lines = path.read_text().split()
-        out[int(path.stem)] = {"compiles": lines.count("compile"),
-                               "designs": lines.count("design")}
-    return out
+def _worker_counts(_: int) -> tuple[int, int, int]:
+    """(pid, compilations, designs) of the process that runs this task."""
+    time.sleep(0.2)  # keep this worker busy so that the others take the next tasks
+    info = tsf.designs.problem_cache_info()
+    return os.getpid(), info.misses, info.hits + info.misses
 
 
 def _same(x: dict, y: dict) -> bool:
@@ -88,27 +49,21 @@ def run(side: int = 21, workers: int = 2) -> dict:
     family = tsf.examples.stabilization_example
     kw = {"alpha": ALPHA, "phi": PHI, "certify": True}
 
-    with tempfile.TemporaryDirectory() as folder:
-        tsf.clear_problem_cache()
-        _install_counters(folder)
-        try:
-            t0 = time.perf_counter()
-            serial = regions.feasibility_grid(family, a, b, regions.METHODS, **kw)
-            serial_s = time.perf_counter() - t0
-        finally:
-            _remove_counters()
-        serial_counts = _read_counts(folder)
+    tsf.clear_problem_cache()
+    t0 = time.perf_counter()
+    serial = regions.feasibility_grid(family, a, b, regions.METHODS, **kw)
+    serial_s = time.perf_counter() - t0
+    serial_info = tsf.designs.problem_cache_info()
 
-    with tempfile.TemporaryDirectory() as folder:
-        # A forked worker would inherit the parent's compiled problems: start empty.
-        tsf.clear_problem_cache()
-        t0 = time.perf_counter()
-        with ProcessPoolExecutor(workers, initializer=_install_counters,
-                                 initargs=(folder,)) as pool:
-            parallel = regions.feasibility_grid(family, a, b, regions.METHODS,
-                                                executor=pool, **kw)
+    # A forked worker would inherit the parent's compiled problems: start empty.
+    tsf.clear_problem_cache()
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(workers, initializer=tsf.clear_problem_cache) as pool:
+        parallel = regions.feasibility_grid(family, a, b, regions.METHODS, executor=pool,
+                                            **kw)
         parallel_s = time.perf_counter() - t0
-        worker_counts = _read_counts(folder)
+        worker_counts = {pid: (c, d) for pid, c, d in pool.map(_worker_counts,
+                                                               range(4 * workers))}
 
     equal = (_same(serial.feasible, parallel.feasible)
              and _same(serial.certified, parallel.certified))
@@ -129,11 +84,10 @@ def run(side: int = 21, workers: int = 2) -> dict:
         "grids_equal": bool(equal),
         "max_margin_difference": margin_diff,
         "feasible_counts": {m: serial.count(m) for m in regions.METHODS},
-        "serial_compiles": sum(c["compiles"] for c in serial_counts.values()),
-        "worker_compiles": [c["compiles"] for c in worker_counts.values()],
-        "worker_designs": [c["designs"] for c in worker_counts.values()],
-        "compiled_once_per_worker": all(c["compiles"] <= n_structures
-                                        for c in worker_counts.values()),
+        "serial_compiles": serial_info.misses,
+        "worker_compiles": [c for c, _ in worker_counts.values()],
+        "worker_designs": [d for _, d in worker_counts.values()],
+        "compiled_once_per_worker": all(c <= n_structures for c, _ in worker_counts.values()),
         "structures": n_structures,
     }
 

@@ -114,7 +114,7 @@ def test_every_public_module_is_checked():
     # the package's own list of modules, and the public names it re-exports
     assert {f"tsfuzzy.{m}" for m in ("models", "polytope", "lmis", "designs", "examples",
                                       "regions", "plots", "local", "simulation", "doa",
-                                      "search", "solvers")} <= set(PUBLIC_MODULES)
+                                      "search", "methods", "certificates", "results")} <= set(PUBLIC_MODULES)
     assert len(PUBLIC) >= 50
 
 

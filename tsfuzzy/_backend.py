@@ -28,6 +28,7 @@ solver exception reaches a caller: it becomes a failed :class:`Outcome`.
 
 from __future__ import annotations
 
+import functools
 import threading
 import warnings
 from collections import OrderedDict, namedtuple
@@ -100,6 +101,7 @@ def model_data(model: Any, alpha: float | None) -> dict:
             "aB": [a * x for x in model.B], "alpha": a}
 
 
+@functools.lru_cache(maxsize=32)
 def _duplication(n: int) -> np.ndarray:
     """``D`` with ``vec(S) = D svec(S)`` (column-major ``vec``, upper-triangle ``svec``)."""
     D = np.zeros((n * n, n * (n + 1) // 2))
@@ -109,6 +111,7 @@ def _duplication(n: int) -> np.ndarray:
             D[i + j * n, k] = 1.0
             D[j + i * n, k] = 1.0
             k += 1
+    D.setflags(write=False)  # shared by every caller (cached)
     return D
 
 
@@ -310,6 +313,7 @@ class _FastPath:
         self.q = np.asarray(data[cp.settings.C], dtype=float)
         self.P = sparse.csc_matrix((nvar, nvar))
         self.cones = dims_to_solver_cones(data["dims"])
+        self._A = None
         self.slices = {leaf.id: (pp.var_id_to_col[leaf.id], leaf.size)
                        for leaf in prob.leaves + [prob.t]}
         # sanity check against cvxpy's own data at the current parameter values
@@ -324,8 +328,14 @@ class _FastPath:
             theta[col:col + size] = np.ravel(values[pid], order="F")
         theta[self.const_col] = 1.0
         vals = self.reduced_mat @ theta
-        A = self._sparse.csc_matrix((-vals[:self.split], self.A_indices, self.A_indptr),
-                                    shape=(self.nrows, self.nvar))
+        if self._A is None:
+            self._A = self._sparse.csc_matrix(
+                (-vals[:self.split], self.A_indices, self.A_indptr),
+                shape=(self.nrows, self.nvar))
+            A = self._A
+        else:  # the sparsity pattern is fixed: only the values change
+            A = self._A
+            A.data = -vals[:self.split]
         b = np.zeros(self.nrows)
         np.add.at(b, self.b_rows, vals[self.split:])
         return A, b

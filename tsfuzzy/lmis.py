@@ -20,6 +20,7 @@ the proof of Theorem 1, in numpy, for the chapters and tests that check the proo
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from typing import Any, Self
 
@@ -114,6 +115,7 @@ class BlockLabel(str):
 Block = tuple[BlockLabel, Any]
 
 
+@functools.lru_cache(maxsize=4096)
 def _lab(family: str, indices: tuple[int, ...], text: str) -> BlockLabel:
     return BlockLabel(family, indices, text)
 

@@ -1,0 +1,163 @@
+"""Tests of tsfuzzy._backend: the one solve-and-certify path behind every design.
+
+* The fast path (cvxpy's parameter-to-data map applied by hand, Clarabel called directly)
+  gives the same answer as cvxpy's own ``problem.solve`` on random problems of every
+  global method, and a forced fallback (``fast=False``) is what a design gets when the
+  fast path cannot be set up.
+* The cache of compiled problems is bounded and keyed by structure.
+* The acceptance rule: strict families ``< -margin_tol``, the others ``<= tol``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import tsfuzzy as tsf
+from tsfuzzy import _backend, methods
+from tsfuzzy.polytope import derivative_vertices
+
+
+def random_model(rng: np.random.Generator, r: int, n: int, m: int) -> tsf.TSModel:
+    return tsf.TSModel(rng.normal(size=(r, n, n)), rng.normal(size=(r, n, m)))
+
+
+def formulation(method: str, model: tsf.TSModel, alpha: float = 0.1,
+                phi: float = 1.0) -> _backend.Formulation:
+    data = _backend.model_data(model, alpha)
+    spec = methods.get(method)
+    params: tuple[str, ...] = ("A", "B", "aA", "aB", "alpha")
+    structure: tuple = ()
+    if spec.bound == "none":
+        params = ("A", "B")
+    elif spec.bound == "nullsum":
+        data["phi"] = np.full(model.r, phi)
+        params += ("phi",)
+    else:
+        v = derivative_vertices(-np.full(model.r, phi), np.full(model.r, phi))
+        data["vertices"] = v
+        structure = (v.shape, v.tobytes())
+    return _backend.Formulation(spec, model.r, model.n, model.m, data, params, structure,
+                                svec=True)
+
+
+CASES = [(method, seed, size) for method in methods.REGION_METHODS
+         for seed, size in ((0, (2, 2, 1)), (1, (3, 2, 1)), (2, (2, 3, 2)))]
+
+
+@pytest.mark.parametrize("method, seed, size", CASES)
+def test_fast_path_matches_cvxpy_problem_solve(method, seed, size):
+    rng = np.random.default_rng(seed)
+    _backend.clear_cache()
+    for _ in range(3):  # re-solves of one compiled problem with new data
+        model = random_model(rng, *size)
+        form = formulation(method, model, alpha=float(rng.uniform(0.01, 1.0)))
+        prob = _backend.compiled(form)
+        fast = prob.solve(form.data, _backend.CLARABEL, {}, fast=True)
+        assert prob.fast is not None, prob.fast_error
+        slow = prob.solve(form.data, _backend.CLARABEL, {}, fast=False)
+        assert fast[0] == slow[0]  # the status
+        if fast[3] is None:
+            assert slow[3] is None
+            continue
+        assert fast[2] == pytest.approx(slow[2], abs=1e-7)  # t*
+        assert set(fast[3]) == set(slow[3])
+        for name in fast[3]:
+            np.testing.assert_allclose(fast[3][name], slow[3][name], atol=1e-6, rtol=1e-6)
+        # cvxpy's own problem object holds the answer of the slow path
+        assert prob.problem.value == pytest.approx(slow[2], abs=1e-9)
+
+
+@pytest.mark.parametrize("method", methods.REGION_METHODS)
+def test_forced_fallback_certifies_like_the_fast_path(method):
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    form = formulation(method, model, alpha=0.04)
+    _backend.clear_cache()
+    fast = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9)
+    slow = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                      fast=False)
+    assert fast.feasible == slow.feasible
+    assert fast.margin == pytest.approx(slow.margin, abs=1e-7)
+    assert set(fast.block_margins) == set(slow.block_margins)
+    for name in ("K", "L", "P"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), atol=1e-4)
+
+
+def test_fast_path_failure_falls_back(monkeypatch):
+    # a fast path that cannot be set up (cvxpy internals changed) must not change answers
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    form = formulation("global", model, alpha=0.04)
+    _backend.clear_cache()
+    ref = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9)
+    _backend.clear_cache()
+
+    def broken(self, prob):
+        raise RuntimeError("no ParamConeProg here")
+
+    monkeypatch.setattr(_backend._FastPath, "__init__", broken)
+    out = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9)
+    prob = _backend.compiled(form)
+    assert prob.fast is None and "ParamConeProg" in prob.fast_error
+    assert out.feasible == ref.feasible
+    assert out.margin == pytest.approx(ref.margin, abs=1e-7)
+
+
+def test_cache_is_bounded_and_keyed_by_structure(monkeypatch):
+    monkeypatch.setattr(_backend, "CACHE_SIZE", 3)
+    _backend.clear_cache()
+    fam = tsf.examples.stabilization_example
+    for phi in (0.5, 1.0, 1.5, 2.0, 2.5):  # asymmetric bounds: five vertex sets
+        tsf.design_global(fam(0.0, 1.0), 0.04, lower=[-phi, -1.0], upper=[1.0, phi])
+    info = _backend.cache_info()
+    assert info.size == 3 and info.misses == 5 and info.hits == 0
+    for b in (1.0, 1.1, 1.2):  # same structure, new data: one compilation
+        tsf.design_quadratic(fam(0.0, b))
+    info = _backend.cache_info()
+    assert info.misses == 6 and info.hits == 2 and info.size == 3
+    assert tsf.designs.problem_cache_info() == info
+
+
+def test_solver_exception_becomes_an_outcome():
+    model = tsf.examples.stabilization_example(0.0, 1.0)
+    form = formulation("quadratic", model)
+    out = _backend.solve_and_certify(form, _backend.CLARABEL, {"no_such_option": 1},
+                                     margin_tol=1e-9)
+    assert out.status == "solver_error" and not out.feasible
+    assert "solver failed" in out.message and np.isnan(out.K).all()
+
+
+def test_no_solver_warning_escapes():
+    model = tsf.examples.stabilization_example(10.0, 1.95)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tsf.design_global(model, 0.04, 1.0, solver="SCS", solver_options={"max_iters": 20})
+        tsf.design_quadratic(model, solver_options={"max_iter": 2})
+
+
+def test_acceptance_rule_strict_and_non_strict():
+    spec = methods.get("local")
+    out = _backend.Outcome("optimal", 0.0, 0.0, values={"x": 1}, family_margins={
+        "theo_suff": -1e-6, "omega1": -1.0, "Q": 5e-8, "X": -1.0, "lyapQF": -1.0})
+    out.block_margins = {tsf.lmis.BlockLabel("T", (0,), "T[0]>0", "theo_suff"): -1e-6}
+    _backend._certify(out, spec, margin_tol=0.0, tol=1e-7)
+    assert out.feasible and out.margin == -1e-6
+    loose = _backend.Outcome("optimal", 0.0, 0.0, values={"x": 1}, family_margins={
+        "theo_suff": -1e-6, "omega1": -1.0, "Q": 2e-7, "X": -1.0, "lyapQF": -1.0},
+        block_margins=dict(out.block_margins))
+    _backend._certify(loose, spec, margin_tol=0.0, tol=1e-7)
+    assert not loose.feasible and "Q margin" in loose.message
+    strict = _backend.Outcome("optimal", 0.0, 0.0, values={"x": 1}, family_margins={
+        "theo_suff": -1e-10, "omega1": -1.0}, block_margins=dict(out.block_margins))
+    _backend._certify(strict, spec, margin_tol=1e-9, tol=1e-7)
+    assert not strict.feasible and "needs < -1e-09" in strict.message
+
+
+def test_solver_name():
+    assert _backend.solver_name(None) == "CLARABEL"
+    assert _backend.solver_name("scs") == "SCS"
+    with pytest.raises(ValueError, match="not installed"):
+        _backend.solver_name("NOPE")
+    with pytest.raises(TypeError, match="solver"):
+        _backend.solver_name(3)
