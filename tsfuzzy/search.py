@@ -433,21 +433,18 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
     certified :class:`DoaSearch` with ``best == {"alpha": 0.006, "phi": 28.5, "mu": 0.83}``.
     """
     start = time.perf_counter()
-    for name, flag in (("derivative_gain", derivative_gain), ("refine", refine)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise TypeError(f"{name} must be True or False, got {flag!r}")
-    dg = bool(derivative_gain)
+    dg = _validation.boolean("derivative_gain", derivative_gain)
+    refine = _validation.boolean("refine", refine)
     model = _validation.check_model(model)
-    alphas = _axis("alphas", alphas)
-    phis = _axis("phis", phis)
+    alphas, phis = _axis("alphas", alphas), _axis("phis", phis)
     if dg:
         if mus is None:
             raise ValueError("mus is required with the derivative gain (values in (0, 1))")
         mus = _axis("mus", mus, high=1.0, open_high=True)
     else:
         mus = None
-    _, _, _, xbar, zeta = _validation.local_inputs(model, phis[0], 0.5 if dg else None, xbar,
-                                             zeta, dg)
+    _, _, _, xbar, zeta = _validation.local_inputs(model, phis[0], 0.5 if dg else None,
+                                                   xbar, zeta, dg)
     if method not in ("Nelder-Mead", "Powell"):
         raise ValueError(f"method must be 'Nelder-Mead' or 'Powell', got {method!r}")
     max_evaluations = _count("max_evaluations", max_evaluations, 1)
@@ -456,6 +453,34 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
                 or res % 2 == 0:
             raise ValueError(f"{name} must be an odd integer >= 11, got {res!r}")
     executor = _validation.executor(executor)
+    bounds, step = _refine_box(alphas, phis, dg, bounds, step)
+    space = _DoaSpace(model, xbar, zeta, dg, int(resolution))
+    grid_y = space.grid(alphas, phis, mus)
+    out = map_tasks(executor, _area_task, [space.task(space.point(y)) for y in grid_y])
+    shape = (alphas.size, phis.size) + ((mus.size,) if dg else ())
+    areas = np.array([o[1] if o[0] else np.nan for o in out]).reshape(shape)
+    if not any(o[0] for o in out):
+        raise ValueError("no grid point gives a feasible local design")
+    space.evals.update({y: o[1] for y, o in zip(grid_y, out)})
+    k = int(np.nanargmax(areas.ravel()))
+    y0, grid_area = grid_y[k], float(areas.ravel()[k])
+    message = space.refine(y0, method, bounds, step, max_evaluations) if refine else ""
+    best, design, audit, area, certified = _certify_best(space, y0, grid_area)
+    final_area = float("nan")
+    if design is not None:
+        final_area = float(doa.level_set(model, design, xbar, final_resolution).area_polygon)
+    ev = np.array([list(y) + [v] for y, v in space.evals.items()])
+    return DoaSearch(derivative_gain=dg, alphas=alphas, phis=phis, mus=mus, areas=areas,
+                     grid_best=space.point(y0), grid_area=grid_area, best=best, area=area,
+                     final_area=final_area, design=design, audit=audit,
+                     certified=bool(certified and design is not None and design.feasible),
+                     refine_message=message, evaluations=ev, n_grid=len(grid_y),
+                     n_refine=space.n_refine, wall_time=time.perf_counter() - start)
+
+
+def _refine_box(alphas: np.ndarray, phis: np.ndarray, dg: bool, bounds: Any,
+                step: Any) -> tuple[list, np.ndarray]:
+    """The bounds and initial steps of the refinement in ``(log10 alpha, log10 phi[, mu])``."""
     dim = 3 if dg else 2
     if bounds is None:
         bounds = [(np.log10(alphas[0]) - 0.5, np.log10(alphas[-1]) + 0.5),
@@ -473,88 +498,89 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
         raise ValueError(f"step must hold {dim} positive numbers, got {step}")
     if dg and not (0 < bounds[2][0] and bounds[2][1] < 1):
         raise ValueError(f"the bounds of mu must lie inside (0, 1), got {bounds[2]}")
+    return bounds, step
 
-    exact: dict[tuple, dict] = {}  # grid points keep their given values
 
-    def point(y: Sequence[float]) -> dict:
+class _DoaSpace:
+    """The search space of :func:`doa_area_search`: points, tasks, evaluations."""
+
+    def __init__(self, model: TSModel, xbar: np.ndarray, zeta: list, dg: bool,
+                 resolution: int) -> None:
+        self.model, self.xbar, self.zeta, self.dg = model, xbar, zeta, dg
+        self.resolution = resolution
+        self.exact: dict[tuple, dict] = {}  # grid points keep their given values
+        self.evals: dict[tuple, float] = {}
+        self.n_refine = 0
+
+    def point(self, y: Sequence[float]) -> dict:
         key = tuple(float(v) for v in y)
-        if key in exact:
-            return dict(exact[key])
+        if key in self.exact:
+            return dict(self.exact[key])
         p = {"alpha": float(10 ** y[0]), "phi": float(10 ** y[1])}
-        p["mu"] = float(y[2]) if dg else None
+        p["mu"] = float(y[2]) if self.dg else None
         return p
 
-    def task(p: dict) -> tuple:
-        return (model, xbar, zeta, dg, p["alpha"], p["phi"], p["mu"], int(resolution))
+    def task(self, p: dict) -> tuple:
+        return (self.model, self.xbar, self.zeta, self.dg, p["alpha"], p["phi"], p["mu"],
+                self.resolution)
 
-    grid_y = [(np.log10(al), np.log10(ph)) + ((mu,) if dg else ())
-              for al in alphas for ph in phis for mu in (mus if dg else [None])]
-    grid_y = [tuple(float(v) for v in y) for y in grid_y]
-    grid_p = [{"alpha": float(al), "phi": float(ph), "mu": None if mu is None else float(mu)}
-              for al in alphas for ph in phis for mu in (mus if dg else [None])]
-    exact.update(zip(grid_y, grid_p))
-    out = map_tasks(executor, _area_task, [task(point(y)) for y in grid_y])
-    shape = (alphas.size, phis.size) + ((mus.size,) if dg else ())
-    areas = np.array([o[1] if o[0] else np.nan for o in out]).reshape(shape)
-    if not any(o[0] for o in out):
-        raise ValueError("no grid point gives a feasible local design")
-    evals: dict[tuple, float] = {y: o[1] for y, o in zip(grid_y, out)}
-    k = int(np.nanargmax(areas.ravel()))
-    y0 = grid_y[k]
-    grid_area = float(areas.ravel()[k])
-    message, n_refine = "", 0
-    if refine:
+    def grid(self, alphas: np.ndarray, phis: np.ndarray, mus: np.ndarray | None) -> list:
+        grid_y, grid_p = [], []
+        for al in alphas:
+            for ph in phis:
+                for mu in (mus if self.dg else [None]):
+                    y = (np.log10(al), np.log10(ph)) + ((mu,) if self.dg else ())
+                    grid_y.append(tuple(float(v) for v in y))
+                    grid_p.append({"alpha": float(al), "phi": float(ph),
+                                   "mu": None if mu is None else float(mu)})
+        self.exact.update(zip(grid_y, grid_p))
+        return grid_y
+
+    def refine(self, y0: tuple, method: str, bounds: list, step: np.ndarray,
+               max_evaluations: int) -> str:
+        """Run :func:`scipy.optimize.minimize` from ``y0``; return its message."""
         def negative(y: np.ndarray) -> float:
-            nonlocal n_refine
             key = tuple(float(v) for v in np.round(y, 12))
-            if key not in evals:
-                n_refine += 1
-                evals[key] = _area_task(task(point(key)))[1]
-            return -evals[key]
+            if key not in self.evals:
+                self.n_refine += 1
+                self.evals[key] = _area_task(self.task(self.point(key)))[1]
+            return -self.evals[key]
 
+        dim = len(y0)
         options: dict[str, Any] = {"maxfev": max_evaluations}
         steps = np.array(step, dtype=float)
         if method == "Nelder-Mead":
             simplex = np.array([y0] * (dim + 1), dtype=float)
             for j in range(dim):
-                hi_j = bounds[j][1]
-                s_j = steps[j] if y0[j] + steps[j] <= hi_j else -steps[j]
+                s_j = steps[j] if y0[j] + steps[j] <= bounds[j][1] else -steps[j]
                 simplex[j + 1, j] += s_j
             options.update(xatol=1e-3, fatol=1e-3, initial_simplex=simplex)
         else:
             options.update(xtol=1e-3, ftol=1e-4, direc=np.diag(steps))
         res = optimize.minimize(negative, np.array(y0), method=method, bounds=bounds,
                                 options=options)
-        message = str(res.message)
-    ranked = sorted(evals.items(), key=lambda kv: -kv[1])
+        return str(res.message)
+
+
+def _certify_best(space: _DoaSpace, y0: tuple, grid_area: float) -> tuple:
+    """The best evaluated point whose design is feasible and passes the audit (of five)."""
+    ranked = sorted(space.evals.items(), key=lambda kv: -kv[1])
     design = audit = None
-    best = dict(point(y0))
-    area = grid_area
-    certified = False
+    best, area, certified = dict(space.point(y0)), grid_area, False
     for y, val in ranked[:5]:
         if val <= 0:
             break
-        p = point(y)
-        d = design_local(model, p["alpha"], p["phi"], p["mu"], xbar, zeta,
-                         derivative_gain=dg)
+        p = space.point(y)
+        d = design_local(space.model, p["alpha"], p["phi"], p["mu"], space.xbar, space.zeta,
+                         derivative_gain=space.dg)
         if not d.feasible:
             continue
-        au = certificates.audit(model, d, phi=p["phi"], mu=p["mu"], xbar=xbar)
+        au = certificates.audit(space.model, d, phi=p["phi"], mu=p["mu"], xbar=space.xbar)
         design, audit, best, area = d, au, p, float(val)
         if au.ok:
             certified = True
             break
-    final_area = float("nan")
-    if design is not None:
-        final_area = float(doa.level_set(model, design, xbar, final_resolution).area_polygon)
-    ev = np.array([list(y) + [v] for y, v in evals.items()])
-    gb = point(y0)
-    return DoaSearch(derivative_gain=dg, alphas=alphas, phis=phis, mus=mus, areas=areas,
-                     grid_best=gb, grid_area=grid_area, best=best, area=area,
-                     final_area=final_area, design=design, audit=audit,
-                     certified=bool(certified and design is not None and design.feasible),
-                     refine_message=message, evaluations=ev, n_grid=len(grid_y),
-                     n_refine=n_refine, wall_time=time.perf_counter() - start)
+    return best, design, audit, area, certified
 
 
 # -- the largest derivative bound ------------------------------------------------------------
