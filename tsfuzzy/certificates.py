@@ -142,11 +142,11 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
     """Largest eigenvalue of the ``R``-free form of each local family.
 
     The congruence ``diag(R', 1)`` maps the blocks written with ``P_i``, ``K_j``, ``L_k``
-    onto those of eqs. omega1, qii/qij and Xiuq, so these conditions can be checked on
+    onto those of eq-omega1, eq-qii / eq-qij and eq-xiuq, so these conditions can be checked on
     gains printed without their slack matrix ``R``:
 
     * ``omega1``: ``[[-P_i, e_k], [e_k', -xbar_k^2]] <= 0`` (i.e. ``P_i >= e_k e_k'/xbar_k^2``);
-    * ``Q``: the blocks of eqs. qii/qij with ``-P_i`` and ``zeta^v_q (A_i + B_i K_j +
+    * ``Q``: the blocks of eq-qii / eq-qij with ``-P_i`` and ``zeta^v_q (A_i + B_i K_j +
       B_i sum_{w != v} v^l_w L_w)``;
     * ``X``: ``[[-P_i, .], [zeta^v_q B_i L_v, -(1 - mu_v)^2]] <= 0`` (only if ``L != 0``).
 

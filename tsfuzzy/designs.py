@@ -122,7 +122,7 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
     Finds ``X = P^{-1} > 0`` and ``M_j = K_j X`` with ``N_ii < 0`` and
     ``N_ij + N_ji < 0`` (``i < j``), where
     ``N_ij = A_i X + X A_i' + B_i M_j + M_j' B_i'`` (Tanaka and Wang's relaxed PDC
-    conditions; the "quadratic" method of the paper's figure fig:stab_space).
+    conditions; the "quadratic" method of the paper's stabilization-region figure, chapter 4).
 
     Parameters
     ----------
@@ -262,7 +262,7 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
 
     References
     ----------
-    The paper's eqs. (theo_suff) and (vertexH); Theorem 1's eq. (theo:linear).
+    eq-theo-suff and eq-vertex-h of chapter 4; Theorem 1's eq-theo-linear (chapter 3).
 
     Examples
     --------

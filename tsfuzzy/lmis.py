@@ -1,4 +1,4 @@
-"""The LMI conditions of the paper (Theorems 1 and 2) and of the two baselines.
+"""The LMI conditions of the paper (Theorems 1-3) and of the two baselines.
 
 Every condition is written once, as a function that assembles its matrix blocks from
 the local models and the decision variables. The same function builds the cvxpy
@@ -11,8 +11,13 @@ exactly the inequalities that were posed. Each block ``G`` is required to satisf
   (Tanaka and Wang's conditions with the relaxation ``M_ii < 0``, ``M_ij + M_ji < 0``).
 * :func:`nullsum_blocks` -- fuzzy-Lyapunov PDC with the null-sum bound of
   Mozelli et al. (2009), ``P(hdot) <= sum_k phi_k (P_k + Y)``.
-* :func:`global_blocks` -- the paper's Theorem 2 (eq. theo_suff) over the vertices of
+* :func:`global_blocks` -- the paper's Theorem 2 (eq-theo-suff) over the vertices of
   the exact derivative polytope, with or without the derivative gain ``L(hdot)``.
+* :func:`local_blocks` -- the other families of Theorem 3 (chapter 5: eq-omega1,
+  eq-qii / eq-qij, eq-xiuq, eq-lyapqf).
+
+Every block comes with a :class:`BlockLabel`: a string such as ``"M[0,1,v2]+M[1,0,v2]"``
+that also carries its family and indices, so that no caller parses labels.
 
 :func:`xi_matrix`, :func:`theorem1_matrix` and :func:`congruence` are the matrices of
 the proof of Theorem 1, in numpy, for the chapters and tests that check the proof.
@@ -299,7 +304,7 @@ def _bu_dot(Bi: Any, aBi: Any, U: Sequence | None, v: np.ndarray) -> tuple | Non
 
 def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
                   alpha: Any, vertices: np.ndarray, bmat: Callable) -> list[Block]:
-    """Blocks of the paper's Theorem 2 (eq. theo_suff).
+    """Blocks of the paper's Theorem 2 (eq-theo-suff).
 
     ``T_i > 0``; ``M_{i,i,l} < 0``; ``M_{i,j,l} + M_{j,i,l} < 0`` for ``i < j`` and every
     vertex ``v^l`` of the derivative polytope, where
@@ -473,7 +478,7 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
         ``"H"``: (n, n). cvxpy expressions or numpy arrays.
     A, B : sequences of r (n, n) and (n, m) arrays
     alpha : float
-        Unused here (eq. theo_suff holds it); kept for a uniform signature.
+        Unused here (eq-theo-suff holds it); kept for a uniform signature.
     phi : (r,) ndarray
     mu : (r,) ndarray or None
         Ignored when ``V`` has no ``"U"``.
@@ -577,7 +582,7 @@ def xi_matrix(P_h: np.ndarray, P_hdot: np.ndarray, A_cl: np.ndarray, M1: np.ndar
 def theorem1_matrix(T_h: np.ndarray, T_hdot: np.ndarray, A_h: np.ndarray, B_h: np.ndarray,
                     R: np.ndarray, S_h: np.ndarray, U_hdot: np.ndarray,
                     alpha: float) -> np.ndarray:
-    """``M(h, hdot)`` of Theorem 1 (eq. theo:linear), from blended matrices.
+    """``M(h, hdot)`` of Theorem 1 (eq-theo-linear), from blended matrices.
 
     Parameters
     ----------

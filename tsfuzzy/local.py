@@ -1,21 +1,21 @@
 """Local stabilization: the paper's Theorem 3 (section 3.2, "Local Conditions").
 
-The state is confined to the box ``Upsilon = {|x_k| <= xbar_k}`` (eq. hyper_rect); inside
+The state is confined to the box ``Upsilon = {|x_k| <= xbar_k}`` (eq-hyper-rect); inside
 the 1-sublevel set ``Omega*(1) = {x : x'P(h(x))x <= 1}`` of the fuzzy Lyapunov function the
 membership derivatives obey ``|hdot_v| <= phi_v``, so that Theorem 2's conditions
-(eq. theo_suff, posed on the vertices of ``D_p = {|v| <= phi, sum v = 0}``) certify the
+(eq-theo-suff, posed on the vertices of ``D_p = {|v| <= phi, sum v = 0}``) certify the
 decrease of ``V`` there. Theorem 3 adds, in the variables ``T_i = R'P_iR``, ``S_j = K_jR``,
 ``U_k = L_kR``:
 
-* ``omega1`` (eq. omega1): ``[[-T_i, R'e_k], [e_k'R, -xbar_k^2]] <= 0`` for every rule
+* ``omega1`` (eq-omega1): ``[[-T_i, R'e_k], [e_k'R, -xbar_k^2]] <= 0`` for every rule
   ``i`` and state ``k``, which puts ``Omega*(1)`` inside the box;
-* ``Q`` (eqs. qii and qij): ``Q_{ii v q l} <= 0`` and ``Q_{ij v q l} + Q_{ji v q l} <= 0``
+* ``Q`` (eq-qii and eq-qij): ``Q_{ii v q l} <= 0`` and ``Q_{ij v q l} + Q_{ji v q l} <= 0``
   (``i < j``) with ``Q_{ij v q l} = [[-T_i, .], [zeta^v_q (A_i R + B_i S_j +
   B_i sum_{w != v} v^l_w U_w), -mu_v^2 phi_v^2]]``, which bound ``|hdot_v|`` by ``phi_v``
   on ``Omega*(1)``;
-* ``X`` (eq. Xiuq): ``[[-T_i, .], [zeta^v_q B_i U_v, -(1 - mu_v)^2]] <= 0``, which keeps
+* ``X`` (eq-xiuq): ``[[-T_i, .], [zeta^v_q B_i U_v, -(1 - mu_v)^2]] <= 0``, which keeps
   ``|1 - grad h_v B(h) L_v x| >= mu_v`` (the algebraic loop stays well posed);
-* ``lyapQF`` (eq. lyapQF): ``-R - R' + T_i + H <= 0``, so that the ellipse
+* ``lyapQF`` (eq-lyapqf): ``-R - R' + T_i + H <= 0``, so that the ellipse
   ``{x'H^{-1}x <= 1}`` lies inside ``Omega*(1)``; ``log det H`` is maximised.
 
 Without the derivative gain, ``U = 0``: the ``X`` conditions vanish and ``mu`` drops out
@@ -116,8 +116,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                  eps: float = EPS, tol: float = FAMILY_TOL) -> LocalDesign:
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
 
-    Poses eq. theo_suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
-    ``eps`` (``M <= -eps I``, ``T_i >= eps I``), eqs. omega1, qii, qij, Xiuq and lyapQF as
+    Poses eq-theo-suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
+    ``eps`` (``M <= -eps I``, ``T_i >= eps I``), eq-omega1, eq-qii, eq-qij, eq-xiuq and eq-lyapqf as
     ``<= 0``, ``H`` symmetric, and maximises ``log det H`` (Clarabel by default), through the package's one
     solve-and-certify path. Every solver exception is caught. The numbers returned are
     certified with numpy: every block of every family is re-evaluated
@@ -137,7 +137,7 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
         Bounds ``|1 - grad h_v B(h) L_v x| >= mu_v``, in the open interval (0, 1).
         Required with ``derivative_gain``; ignored (may be None) without it.
     xbar : (n,) array_like
-        The box ``|x_k| <= xbar_k`` (eq. hyper_rect), every entry > 0.
+        The box ``|x_k| <= xbar_k`` (eq-hyper-rect), every entry > 0.
     zeta : list of r (s_v, n) array_like
         ``zeta[v]`` holds the rows ``zeta^v_q`` whose convex hull contains
         ``grad h_v(x)`` for every ``x`` in the box; ``s_v >= 1``.
@@ -175,13 +175,13 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     Clarabel's exponential cones. The numbers of blocks are ``r + p r (r + 1) / 2``
     (theo_suff), ``r n`` (omega1), ``p r (r + 1) / 2 sum_v s_v`` (Q), ``r sum_v s_v`` (X,
     only with the derivative gain) and ``r`` (lyapQF), for ``p`` derivative vertices.
-    The proof's scalar step prints ``1 - mu^2`` where the LMI eq. Xiuq and the logic need
+    The proof's scalar step prints ``1 - mu^2`` where the LMI eq-xiuq and the logic need
     ``(1 - mu)^2``; the latter is implemented (see chapter 5 of the book).
 
     References
     ----------
-    The paper's Theorem 3 (theo:local_theo) and eqs. theo_suff, omega1, qii, qij, Xiuq
-    and lyapQF.
+    The paper's Theorem 3 (chapter 5) and eq-theo-suff, eq-omega1, eq-qii, eq-qij, eq-xiuq
+    and eq-lyapqf.
 
     Examples
     --------

@@ -1,4 +1,4 @@
-"""Takagi-Sugeno fuzzy models: the paper's eq. (TS-model), ``xdot = A(h)x + B(h)u``.
+"""Takagi-Sugeno fuzzy models: eq-ts-model, ``xdot = A(h)x + B(h)u``.
 
 A TS model is ``r`` linear local models ``(A_i, B_i)`` blended by membership grades
 ``h(x)`` that are non-negative and sum to one (section 2 of the paper). The gradients of

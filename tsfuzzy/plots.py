@@ -42,7 +42,7 @@ def _styles(defaults, styles, method):
 
 
 def plot_feasibility_grid(ax, grid, methods=None, styles=None):
-    """Mark the grid points where each method is feasible (the paper's fig:stab_space).
+    """Mark the grid points where each method is feasible (the paper's stabilization-region figure, chapter 4).
 
     Parameters
     ----------
@@ -136,7 +136,7 @@ def plot_frontier(ax, front, methods=None, styles=None):
 # -- domains of attraction (chapters 5 and 6) -------------------------------------------------
 
 def plot_box(ax, xbar, **style):
-    """Draw the state box ``|x_k| <= xbar_k`` (eq. hyper_rect) as a dashed rectangle.
+    """Draw the state box ``|x_k| <= xbar_k`` (eq-hyper-rect) as a dashed rectangle.
 
     Parameters
     ----------

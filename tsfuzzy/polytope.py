@@ -1,4 +1,4 @@
-"""The exact polytope of membership-function derivatives (the paper's eq. exact_poly).
+"""The exact polytope of membership-function derivatives (eq-exact-poly).
 
 Because ``sum_i h_i = 1`` at every instant, ``sum_i hdot_i = 0``. With bounds
 ``lower_i <= hdot_i <= upper_i`` the derivatives lie in
@@ -74,7 +74,7 @@ def derivative_vertices(lower: ArrayLike, upper: ArrayLike, r: int | None = None
 
     References
     ----------
-    The paper's eqs. (rectangle), (plane) and (exact_poly), and eq. (vertexH) for the
+    eq-rectangle, eq-plane and eq-exact-poly of chapter 2, and eq-vertex-h for the
     matrix whose columns are these vertices.
 
     Examples

@@ -213,7 +213,7 @@ class LocalDesign(Design):
 
     The fields of :class:`tsfuzzy.designs.Design` keep their meaning, except that ``objective``
     is ``log det H`` and ``margin`` is the largest eigenvalue over the strict family
-    eq. theo_suff (``block_margins`` holds every block of every family).
+    eq-theo-suff (``block_margins`` holds every block of every family).
 
     Attributes
     ----------
@@ -232,7 +232,7 @@ class LocalDesign(Design):
     zeta : list of (s_v, n) ndarray
         The gradient vertices.
     eps : float
-        The margin with which eq. theo_suff was posed (``<= -eps I``, ``T_i >= eps I``).
+        The margin with which eq-theo-suff was posed (``<= -eps I``, ``T_i >= eps I``).
     tol : float
         The tolerance on the non-strict families in the certificate.
 
