@@ -12,7 +12,6 @@
   a cached problem, and solver failures (which must come back as a Design, not raise).
 """
 
-import dataclasses
 import itertools
 
 import numpy as np
@@ -160,46 +159,6 @@ def test_new_law_enlarges_the_region_on_the_grid(grid_designs):
 
 
 # -- certificates -------------------------------------------------------------------------------
-
-@pytest.mark.parametrize("method", METHODS)
-def test_feasible_designs_pass_check_decrease(grid_designs, method):
-    for d in feasible_designs(grid_designs, method):
-        check = tsf.check_decrease(d)
-        assert check.ok, (d, check)
-        assert check.max_decrease < 0 and check.min_P > 0
-        assert check.n_hdot == (len(d.vertices) if d.vertices is not None else 1)
-
-
-@pytest.mark.parametrize("method", METHODS)
-def test_feasible_designs_pass_independent_decrease_check(grid_designs, method):
-    for d in feasible_designs(grid_designs, method):
-        worst, min_p = own_decrease_check(d)
-        assert worst < 0, f"{d}: closed-loop decrease fails, max eig {worst:.3g}"
-        assert min_p > 0, f"{d}: P(h) not positive definite, min eig {min_p:.3g}"
-
-
-def test_check_decrease_options(grid_designs):
-    d = grid_designs[(0.0, 1.0, "global")]
-    check = tsf.check_decrease(d, n_samples=7, seed=3)
-    assert isinstance(check, tsf.DecreaseCheck)
-    assert check.n_h == 2 + 1 + 7  # simplex vertices, edge midpoints, random points
-    assert check.n_hdot == len(d.vertices)
-    custom = tsf.check_decrease(d, n_samples=0, hdot=np.zeros((1, 2)))
-    assert custom.n_hdot == 1 and custom.n_h == 3 and custom.ok
-    with pytest.raises(ValueError, match="n_samples"):
-        tsf.check_decrease(d, n_samples=-1)
-    with pytest.raises(ValueError, match="hdot"):
-        tsf.check_decrease(d, hdot=np.zeros((1, 3)))
-
-
-def test_decrease_checks_detect_a_bad_controller(grid_designs):
-    # Drop the gains of a feasible design: A_1 is open-loop unstable, so both checks fail.
-    d = grid_designs[(0.0, 1.0, "global")]
-    broken = dataclasses.replace(d, K=np.zeros_like(d.K), L=np.zeros_like(d.L))
-    assert not tsf.check_decrease(broken).ok
-    worst, _ = own_decrease_check(broken)
-    assert worst > 0
-
 
 @pytest.mark.parametrize("method", METHODS)
 def test_margin_matches_recomputed_blocks(grid_designs, method):

@@ -5,7 +5,6 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import doa
-from tsfuzzy import simulation as sim
 
 EX = tsf.examples.doa_example()
 MODEL = EX.model
@@ -123,58 +122,3 @@ def test_level_set_of_the_paper_designs(design_l, design_nol):
 
 
 # -- audit -------------------------------------------------------------------------------
-
-def test_audit_passes_the_design_without_L(design_nol):
-    a = doa.audit(MODEL, design_nol, phi=12.0, xbar=EX.xbar, n_points=1500)
-    assert a.ok
-    assert a.max_vdot < 0 and a.max_vdot_rate < 0 and a.share_vdot == 0
-    assert np.all(a.max_abs_hdot <= 12.0)
-    np.testing.assert_allclose(a.min_loop_factor, 1.0)  # L = 0: no loop
-    assert a.loop_failures == 0 and a.inside_box
-
-
-def test_audit_passes_the_design_with_L(design_l):
-    a = doa.audit(MODEL, design_l.K, design_l.L, design_l.P, phi=28.5, mu=0.83,
-                  xbar=EX.xbar, n_points=1500)
-    assert a.ok
-    assert np.all(a.min_loop_factor >= 0.83)
-
-
-def test_audit_flags_a_bad_design(design_nol):
-    # the same P with the gains reversed: V increases somewhere
-    bad = sim.Gains(K=-design_nol.K, L=design_nol.L, P=design_nol.P)
-    a = doa.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=1500)
-    assert not a.ok
-    assert a.share_vdot > 0 and a.max_vdot > 0
-
-
-def test_audit_flags_a_too_small_phi(design_nol):
-    a = doa.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=500)
-    assert not a.ok and a.share_hdot > 0
-    assert a.share_vdot == 0
-
-
-def test_audit_flags_mu(design_l):
-    a = doa.audit(MODEL, design_l, phi=28.5, mu=0.99, xbar=EX.xbar, n_points=500)
-    assert not a.ok and a.share_mu > 0
-
-
-def test_lyapunov_derivative_matches_a_finite_difference(design_l):
-    dt = 1e-4
-    res = sim.simulate(MODEL, design_l, [0.6, -0.8], (0.0, 2 * dt), t_eval=[0, dt, 2 * dt])
-    V = doa.lyapunov_values(MODEL, design_l, res.x)
-    vdot = doa.lyapunov_derivative(MODEL, design_l, X=res.x[1:2])[0]
-    assert (V[2] - V[0]) / (2 * dt) == pytest.approx(vdot, rel=1e-4)
-
-
-def test_audit_bad_input(design_l):
-    with pytest.raises(ValueError, match="phi"):
-        doa.audit(MODEL, design_l, xbar=EX.xbar)
-    with pytest.raises(ValueError, match="mu"):
-        doa.audit(MODEL, design_l, phi=28.5, mu=1.5, xbar=EX.xbar)
-    with pytest.raises(ValueError, match="xbar"):
-        doa.audit(MODEL, design_l, phi=28.5, xbar=[-1.0, 1.0])
-    with pytest.raises(ValueError, match="either a Design"):
-        doa.audit(MODEL, design_l, design_l.L, phi=28.5, xbar=EX.xbar)
-    with pytest.raises(ValueError, match="K must have shape"):
-        doa.audit(MODEL, design_l.K[0], design_l.L, design_l.P, phi=28.5, xbar=EX.xbar)

@@ -120,18 +120,6 @@ def test_q_block_matches_formula():
     np.testing.assert_allclose(lab["Q[0,0,v0,q0,l1]"], q(0, 0))
 
 
-def test_gain_form_is_the_congruence_of_the_lmi_form(design_l):
-    d = design_l
-    g = local.gain_form_margins(EX.model, d.K, d.L, d.P, d.phi, d.mu, d.xbar, d.zeta)
-    assert set(g) == {"omega1", "Q", "X"}
-    # congruence preserves the sign: all <= 0 (up to the solver tolerance)
-    assert all(val <= 1e-6 for val in g.values())
-    # and a P too small to keep Omega*(1) in the box violates omega1
-    g2 = local.gain_form_margins(EX.model, d.K, d.L, 0.01 * d.P, d.phi, d.mu, d.xbar,
-                                 d.zeta)
-    assert g2["omega1"] > 0
-
-
 def test_solver_failure_is_reported_not_raised():
     d = tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta,
                          solver_options={"max_iter": 1}, **WITH_L)

@@ -153,3 +153,14 @@ def test_doa_example_gradients_match_finite_differences():
             lo, hi = ex.zeta[v].min(axis=0), ex.zeta[v].max(axis=0)
             g = model.gradients(x)[v]
             assert np.all(g >= lo - 1e-12) and np.all(g <= hi + 1e-12)
+
+
+def test_blend_is_the_convex_combination():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(3, 2, 2))
+    w = rng.dirichlet(np.ones(3))
+    np.testing.assert_allclose(tsf.models.blend(w, X), sum(w[i] * X[i] for i in range(3)))
+    np.testing.assert_allclose(tsf.models.blend(np.stack([w, w]), X)[1],
+                               tsf.models.blend(w, X))
+    with pytest.raises(ValueError, match="weights"):
+        tsf.models.blend([0.5, 0.5], X)
