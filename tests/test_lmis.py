@@ -376,3 +376,13 @@ def test_variable_specs():
     assert [s for s in no_l if s.name == "Y"] == [("Y", None, (2, 2), True)]
     quad = lmis.quadratic_variables(3, 2, 1)
     assert [(s.name, s.shape) for s in quad] == [("X", (2, 2))] + [("M", (1, 2))] * 3
+
+
+def test_inertia_is_preserved_by_congruence():
+    rng = np.random.default_rng(5)
+    S = np.diag([-3.0, -1.0, 0.0, 2.0])
+    assert lmis.inertia(S) == (2, 1, 1)
+    R = well_conditioned(rng, 4)
+    assert lmis.inertia(R.T @ S @ R, tol=1e-9) == (2, 1, 1)
+    with pytest.raises(ValueError, match="square"):
+        lmis.inertia(np.zeros((2, 3)))

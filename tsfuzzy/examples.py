@@ -4,6 +4,8 @@
   (2021) with parameters ``a`` and ``b``.
 * :func:`doa_example` -- section 3.2.1, Example 7 of Lee, Park and Joo (2012), with its
   membership functions, their gradients, the state box and the gradient vertices.
+* :func:`random_spd` -- random symmetric positive definite matrices, for the chapters'
+  numerical checks of the proofs (chapters 2 and 3).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 from ._validation import real_array
 from .models import TSModel
 
-__all__ = ["LocalExample", "doa_example", "stabilization_example"]
+__all__ = ["LocalExample", "doa_example", "random_spd", "stabilization_example"]
 
 
 def stabilization_example(a: float, b: float) -> TSModel:
@@ -130,3 +132,40 @@ def doa_example() -> LocalExample:
     xbar = np.array([2.0, 1.35 * np.pi])
     zeta = [np.array([[0.5, 0.0], [-0.5, 0.0]]), np.array([[-0.5, 0.0], [0.5, 0.0]])]
     return LocalExample(model=model, xbar=xbar, zeta=zeta)
+
+
+def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> np.ndarray:
+    """A random symmetric positive definite matrix ``G G' + shift I``.
+
+    ``G`` has standard normal entries drawn from ``rng`` (one ``rng.normal(size=(n, n))``
+    call, so a seeded generator gives reproducible matrices).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The source of the entries of ``G``.
+    n : int
+        The size.
+    shift : float, optional
+        The multiple of the identity added (> 0); ``n`` by default.
+
+    Returns
+    -------
+    (n, n) ndarray
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> S = tsf.examples.random_spd(np.random.default_rng(0), 3, shift=0.5)
+    >>> S.shape, bool(np.allclose(S, S.T)), bool(np.linalg.eigvalsh(S).min() >= 0.5)
+    ((3, 3), True, True)
+    """
+    from ._validation import integer, positive_scalar
+
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    n = integer("n", n, minimum=1)
+    shift = float(n) if shift is None else positive_scalar("shift", shift)
+    G = rng.normal(size=(n, n))
+    return G @ G.T + shift * np.eye(n)

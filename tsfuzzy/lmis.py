@@ -37,6 +37,7 @@ __all__ = [
     "congruence",
     "flf_variables",
     "global_blocks",
+    "inertia",
     "local_blocks",
     "local_variables",
     "nullsum_blocks",
@@ -646,3 +647,38 @@ def congruence(R: np.ndarray) -> np.ndarray:
     n = R.shape[0]
     Z = np.zeros((n, n))
     return np.block([[R.T, Z], [Z, R.T]])
+
+
+def inertia(S: np.ndarray, tol: float = 1e-9) -> tuple[int, int, int]:
+    """The inertia of a symmetric matrix: numbers of negative, zero and positive eigenvalues.
+
+    Sylvester's law of inertia is why the congruences of Theorem 1's proof (eq-thm1-xi to
+    eq-theo-linear) and of Theorem 3's blocks preserve the sign of an LMI.
+
+    Parameters
+    ----------
+    S : (k, k) ndarray
+        Its symmetric part is used.
+    tol : float, optional
+        Eigenvalues with ``|lambda| <= tol`` count as zero.
+
+    Returns
+    -------
+    (int, int, int)
+        ``(negative, zero, positive)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> tsf.lmis.inertia(np.diag([-2.0, 0.0, 3.0, 4.0]))
+    (1, 1, 2)
+    >>> R = np.array([[1.0, 2.0], [0.0, 3.0]])
+    >>> tsf.lmis.inertia(R.T @ np.diag([-1.0, 5.0]) @ R)
+    (1, 0, 1)
+    """
+    S = np.asarray(S, dtype=float)
+    if S.ndim != 2 or S.shape[0] != S.shape[1]:
+        raise ValueError(f"S must be a square matrix, got shape {S.shape}")
+    ev = np.linalg.eigvalsh(0.5 * (S + S.T))
+    return int((ev < -tol).sum()), int((abs(ev) <= tol).sum()), int((ev > tol).sum())
