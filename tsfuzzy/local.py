@@ -170,9 +170,10 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
 
     Notes
     -----
-    The problem is built afresh at every call (about 0.3 s of cvxpy compilation against
-    about 10 ms of Clarabel time on the paper's example); ``log det H`` is handled by
-    Clarabel's exponential cones. The numbers of blocks are ``r + p r (r + 1) / 2``
+    The model data are constants of the problem, which is therefore compiled at every call
+    and not kept in the package's cache of compiled problems (about 0.3 s of cvxpy
+    compilation against about 10 ms of Clarabel time on the paper's example);
+    ``log det H`` is handled by Clarabel's exponential cones. The numbers of blocks are ``r + p r (r + 1) / 2``
     (theo_suff), ``r n`` (omega1), ``p r (r + 1) / 2 sum_v s_v`` (Q), ``r sum_v s_v`` (X,
     only with the derivative gain) and ``r`` (lyapQF), for ``p`` derivative vertices.
     The proof's scalar step prints ``1 - mu^2`` where the LMI eq-xiuq and the logic need
@@ -213,12 +214,9 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     vertices = derivative_vertices(-phi, phi)
     data = dict(_backend.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                 vertices=vertices)
-    # the data are constants of this problem: all of them are part of its cache key
-    structure = tuple(np.asarray(v, dtype=float).tobytes()
-                      for v in (model.A, model.B, alpha, phi, xbar, vertices,
-                                *(zeta), *([] if mu is None else [mu])))
+    # the data are constants of this problem: it is compiled for this call only
     form = _backend.Formulation(_methods.get(method), model.r, model.n, model.m, data, (),
-                                structure, objective="logdet", eps=eps)
+                                (), objective="logdet", eps=eps, cache=False)
     # eq-theo-suff is posed with margin eps, so it is certified strictly (< 0)
     out = _backend.solve_and_certify(form, name, opts, margin_tol=0.0, tol=tol)
     H = out.values.get("H", np.full((model.n, model.n), np.nan))
