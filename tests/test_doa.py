@@ -70,6 +70,10 @@ def test_only_the_component_of_the_origin_counts():
     assert ls.area_polygon < 0.5
     assert not ls.mask[:, -1].any()
     assert len(ls.polygons) == 1
+    # the other pieces are lifted above the level 1; the component keeps its values
+    Vc = ls.V_component
+    assert np.all(Vc[~ls.mask] > 1) and np.array_equal(Vc[ls.mask], ls.V[ls.mask])
+    assert np.any(ls.V[~ls.mask] <= 1)
 
 
 def test_asymmetric_P_is_rejected():

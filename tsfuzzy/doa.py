@@ -135,6 +135,30 @@ class LevelSet:
         """(k, 2) ndarray: the outer boundary polygon."""
         return self.polygons[0]
 
+    @property
+    def V_component(self) -> np.ndarray:
+        """(N2, N1) ndarray: ``V`` with the nodes outside the component lifted above 1.
+
+        Its level curves up to 1 are those of the component that holds the origin only
+        (the other pieces of ``{V <= 1}`` are set just above the level 1).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import tsfuzzy as tsf
+        >>> ex = tsf.examples.doa_example()
+        >>> P = np.stack([np.eye(2), np.eye(2)])
+        >>> level = tsf.doa.level_set(ex.model, P, ex.xbar, resolution=21)
+        >>> bool(np.all(level.V_component[~level.mask] > 1))
+        True
+        """
+        return _component_values(self.V, self.mask)
+
+
+def _component_values(V: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``V`` on the component, lifted just above the level 1 elsewhere."""
+    return np.where(mask, V, np.maximum(V, 1.0 + 1e-9))
+
 
 def _shoelace(poly: np.ndarray) -> float:
     x, y = poly[:, 0], poly[:, 1]
@@ -210,8 +234,7 @@ def level_set(model: TSModel, P: Any, xbar: ArrayLike, resolution: int = 401) ->
     inside = not (mask[0, :].any() or mask[-1, :].any() or mask[:, 0].any()
                   or mask[:, -1].any())
     # contour of the component: other components set above the level, box padded
-    Vc = np.where(mask, V, np.maximum(V, 1.0 + 1e-9))
-    Vc = np.pad(Vc, 1, constant_values=_PAD)
+    Vc = np.pad(_component_values(V, mask), 1, constant_values=_PAD)
     xp1 = np.concatenate([[x1[0] - 1e-12 * dx1], x1, [x1[-1] + 1e-12 * dx1]])
     xp2 = np.concatenate([[x2[0] - 1e-12 * dx2], x2, [x2[-1] + 1e-12 * dx2]])
     gen = contourpy.contour_generator(xp1, xp2, Vc, line_type="Separate")
