@@ -208,3 +208,11 @@ def test_public_docstrings_document_every_argument():
                 continue
             assert (f"{name} :" in doc or f", {name}" in doc or f"{name}," in doc
                     or f"**{name}" in doc), (fn.__name__, name)
+
+
+def test_scaled_corners_let_clarabel_end_optimal(design_l, design_nol):
+    # the congruence diag(I, 1/sqrt(|corner|)) on omega1/Q/X changes no condition (the
+    # certificate re-evaluates the unscaled blocks) but lets Clarabel reach its default
+    # accuracy on the paper's example
+    assert design_l.status == "optimal" and design_nol.status == "optimal"
+    assert local.SOLVER_DEFAULTS == {"max_step_fraction": 0.95}

@@ -88,6 +88,10 @@ class Formulation:
     eps: float = 0.0                # margin of the strict families in the log det form
     svec: bool = False              # symmetric variables by their upper triangle
     cache: bool = True
+    #: per family, one constant matrix ``D`` per block (or None): the block is posed as
+    #: ``D G D`` (a congruence: the same condition, better scaled); the certificate
+    #: always re-evaluates the unscaled ``G``. Constant data: only with ``cache=False``.
+    congruence: dict | None = None
 
     def key(self) -> tuple:
         return (self.method.name, self.r, self.n, self.m, self.objective, self.eps,
@@ -176,8 +180,12 @@ class _Compiled:
     def _constraints(self, families: dict) -> list:
         out = []
         strict = self.form.method.strict
+        congruence = self.form.congruence or {}
         for fam, blocks in families.items():
-            for _, G in blocks:
+            scale = congruence.get(fam) or [None] * len(blocks)
+            for (_, G), D in zip(blocks, scale, strict=True):
+                if D is not None:
+                    G = D @ G @ D
                 s = G.shape[0]
                 if self.form.objective == "bounded":
                     out.append(self.t * np.eye(s) - G >> 0 if self.form.svec

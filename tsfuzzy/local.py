@@ -55,11 +55,13 @@ __all__ = [
     "local_blocks",
 ]
 
-#: Clarabel options used unless ``solver_options`` overrides them. With ``log det`` the
-#: interior-point iterations stall near a duality gap of 1e-6 on the paper's example
-#: (Clarabel's default 1e-8 then ends "almost solved"); feasibility never rests on the
-#: status anyway, only on the numpy certificate.
-SOLVER_DEFAULTS = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6}
+#: Clarabel options used unless ``solver_options`` overrides them (Clarabel's default
+#: tolerances, 1e-8). With the scaled blocks of :func:`design_local` and a step of at most
+#: 0.95 of the way to the cone boundary (Clarabel's default 0.99 lets the dual residual
+#: jump back up near a gap of 1e-9, ending "almost solved"), the paper's examples end
+#: ``optimal``. Feasibility never rests on the status anyway, only on the numpy
+#: certificate.
+SOLVER_DEFAULTS = {"max_step_fraction": 0.95}
 
 
 # -- validation -------------------------------------------------------------------------
@@ -216,7 +218,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                 vertices=vertices)
     # the data are constants of this problem: it is compiled for this call only
     form = _backend.Formulation(_methods.get(method), model.r, model.n, model.m, data, (),
-                                (), objective="logdet", eps=eps, cache=False)
+                                (), objective="logdet", eps=eps, cache=False,
+                                congruence=_corner_scaling(model, data))
     # eq-theo-suff is posed with margin eps, so it is certified strictly (< 0)
     out = _backend.solve_and_certify(form, name, opts, margin_tol=0.0, tol=tol)
     H = out.values.get("H", np.full((model.n, model.n), np.nan))
@@ -237,3 +240,32 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                        vertices=vertices, model=model, H=H, log_det_H=log_det_H,
                        family_margins=family_margins, phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                        eps=eps, tol=tol)
+
+
+def _corner_scaling(model: TSModel, data: dict) -> dict[str, list[np.ndarray]]:
+    """The congruences that scale the constant corners of eq-omega1, eq-qii / eq-qij and
+    eq-xiuq to -1.
+
+    The blocks at zero variables are their constant corners (``-xbar_k^2`` in omega1,
+    ``-(mu_v phi_v)^2`` in Q, ``-(1 - mu_v)^2`` in X). The congruence
+    ``diag(I, 1/sqrt(|corner|))`` scales each corner to -1 without changing the condition
+    ``G <= 0``; it brings the entries of the blocks to one order of magnitude, which
+    Clarabel needs to reach its default accuracy. lyapQF has no constant corner and is
+    posed as it is.
+    """
+    r, n, m = model.r, model.n, model.m
+    zero = {"T": [np.zeros((n, n))] * r, "R": np.zeros((n, n)), "S": [np.zeros((m, n))] * r,
+            "H": np.zeros((n, n))}
+    if data["mu"] is not None:
+        zero["U"] = [np.zeros((m, n))] * r
+    corners = local_blocks(zero, data["A"], data["B"], data["alpha"], data["phi"],
+                           data["mu"], data["xbar"], data["zeta"], data["vertices"],
+                           np.block)
+    out: dict[str, list[np.ndarray]] = {}
+    for fam in ("omega1", "Q", "X"):
+        out[fam] = []
+        for _, G0 in corners[fam]:
+            D = np.eye(G0.shape[0])
+            D[-1, -1] = 1.0 / np.sqrt(-G0[-1, -1])
+            out[fam].append(D)
+    return out
