@@ -19,7 +19,7 @@ structure (method, r, n, m, polytope vertices, solver form) are compiled once an
 re-solved with new model data through ``cvxpy.Parameter`` (DPP); ``alpha`` and the
 null-sum bounds ``phi`` are parameters too.
 
-:func:`tsfuzzy.certificates.check_decrease` (re-exported here) is a second,
+:func:`tsfuzzy.certificates.check_decrease` (importable from here too) is a second,
 sampling-based certificate that uses only the recovered ``K``, ``L`` and ``P``.
 """
 
@@ -33,7 +33,6 @@ from numpy.typing import ArrayLike
 
 from . import _backend, _validation
 from . import methods as _methods
-from .certificates import check_decrease, evaluate_blocks
 from .models import TSModel
 from .polytope import derivative_vertices
 from .results import MARGIN_TOL, DecreaseCheck, Design
@@ -42,15 +41,26 @@ __all__ = [
     "MARGIN_TOL",
     "DecreaseCheck",
     "Design",
-    "check_decrease",
     "clear_problem_cache",
     "design_flf_nullsum",
     "design_global",
     "design_method",
     "design_quadratic",
-    "evaluate_blocks",
     "problem_cache_info",
 ]
+
+
+# -- re-exported from tsfuzzy.certificates (which comes after the designs) --------------
+
+_FROM_CERTIFICATES = ("check_decrease", "evaluate_blocks")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _FROM_CERTIFICATES:
+        from . import certificates
+
+        return getattr(certificates, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def clear_problem_cache() -> None:
