@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 #: The LMI families of Theorem 3, in the order the paper lists them.
-FAMILIES = ("theo_suff", "omega1", "Q", "X", "lyapQF")
+FAMILIES = _methods.THEOREM3_FAMILIES
 
 
 # -- the LMI blocks at numbers ----------------------------------------------------------

@@ -198,7 +198,7 @@ def design_flf_nullsum(model: TSModel, alpha: float, phi: ArrayLike, *,
     -------
     Design
         With ``L = 0``; ``variables["Y"]`` holds the slack ``Y`` (in the ``T`` coordinates).
-        ``vertices`` are those of ``{|v| <= phi, sum v = 0}``, for :func:`check_decrease`.
+        ``vertices`` are those of ``{|v| <= phi, sum v = 0}``, for :func:`tsfuzzy.check_decrease`.
 
     Examples
     --------

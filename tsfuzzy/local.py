@@ -19,10 +19,12 @@ decrease of ``V`` there. Theorem 3 adds, in the variables ``T_i = R'P_iR``, ``S_
   ``{x'H^{-1}x <= 1}`` lies inside ``Omega*(1)``; ``log det H`` is maximised.
 
 Without the derivative gain, ``U = 0``: the ``X`` conditions vanish and ``mu`` drops out
-of ``Q`` (whose corner becomes ``-phi_v^2``). :func:`evaluate_local_blocks` (in :mod:`tsfuzzy.certificates`, re-exported here)
-evaluates every family with numpy from the decision variables; :func:`gain_form_margins` evaluates the
-equivalent conditions written with ``K``, ``L`` and ``P`` only, so that matrices printed
-in a paper (without their slack ``R``) can be checked as well.
+of ``Q`` (whose corner becomes ``-phi_v^2``).
+:func:`tsfuzzy.certificates.evaluate_local_blocks` (importable from here too) evaluates
+every family with numpy from the decision variables;
+:func:`tsfuzzy.certificates.gain_form_margins` evaluates the equivalent conditions written
+with ``K``, ``L`` and ``P`` only, so that matrices printed in a paper (without their slack
+``R``) can be checked as well.
 """
 
 from __future__ import annotations
@@ -36,11 +38,13 @@ from numpy.typing import ArrayLike
 
 from . import _backend, _validation
 from . import methods as _methods
-from .certificates import FAMILIES, evaluate_local_blocks, gain_form_margins
 from .lmis import local_blocks
 from .models import TSModel
 from .polytope import derivative_vertices
 from .results import EPS, FAMILY_TOL, LocalDesign
+
+#: The LMI families of Theorem 3, in the order the paper lists them.
+FAMILIES = _methods.THEOREM3_FAMILIES
 
 __all__ = [
     "EPS",
@@ -50,10 +54,19 @@ __all__ = [
     "LocalDesign",
     "check_local_inputs",
     "design_local",
-    "evaluate_local_blocks",
-    "gain_form_margins",
     "local_blocks",
 ]
+
+# re-exported from tsfuzzy.certificates (which comes after the designs)
+_FROM_CERTIFICATES = ("evaluate_local_blocks", "gain_form_margins")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _FROM_CERTIFICATES:
+        from . import certificates
+
+        return getattr(certificates, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Clarabel options used unless ``solver_options`` overrides them (Clarabel's default
 #: tolerances, 1e-8). With the scaled blocks of :func:`design_local` and a step of at most
@@ -123,7 +136,7 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     ``<= 0``, ``H`` symmetric, and maximises ``log det H`` (Clarabel by default), through the package's one
     solve-and-certify path. Every solver exception is caught. The numbers returned are
     certified with numpy: every block of every family is re-evaluated
-    (:func:`evaluate_local_blocks`), and the design is ``feasible`` only if the largest
+    (:func:`tsfuzzy.certificates.evaluate_local_blocks`), and the design is ``feasible`` only if the largest
     eigenvalue over eq-theo-suff is ``< 0``, that over every other family is ``<= tol``,
     ``H > 0`` and ``R`` is invertible.
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import lmis
 
-__all__ = ["METHODS", "REGION_METHODS", "Method", "get", "label", "recover_flf",
+__all__ = ["METHODS", "REGION_METHODS", "THEOREM3_FAMILIES", "Method", "get", "label", "recover_flf",
            "recover_quadratic"]
 
 
@@ -192,6 +192,8 @@ def _local(derivative_gain: bool) -> Callable[[int, int, int], list]:
 
 
 _LOCAL_FAMILIES = ("theo_suff",)
+#: The LMI families of Theorem 3, in the order the paper lists them (chapter 5).
+THEOREM3_FAMILIES: tuple[str, ...] = ("theo_suff", "omega1", "Q", "X", "lyapQF")
 
 #: Every method, by name.
 METHODS: dict[str, Method] = {m.name: m for m in (
