@@ -69,7 +69,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
     t0, c0 = time.perf_counter(), time.process_time()
     serial = regions.feasibility_grid(family, a, b, regions.METHODS, **kw)
     serial_s, serial_cpu = time.perf_counter() - t0, time.process_time() - c0
-    serial_compiles = tsf.problem_cache_info()["compiled"]
+    serial_compiles = tsf.problem_cache_info().misses
 
     t0 = time.perf_counter()
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -117,11 +117,11 @@ def run(side: int = 21, workers: int = 2) -> dict:
                                                        dist.max_decrease),
         "feasible_counts": {m: serial.count(m) for m in regions.METHODS},
         "serial_compiles": serial_compiles,
-        "worker_compiles": [c["compiled"] for c in counts],
-        "worker_designs": [c["compiled"] + c["reused"] for c in counts],
-        "all_designs_on_workers": sum(c["compiled"] + c["reused"] for c in counts)
+        "worker_compiles": [c.misses for c in counts],
+        "worker_designs": [c.misses + c.hits for c in counts],
+        "all_designs_on_workers": sum(c.misses + c.hits for c in counts)
         == dist.n_designs,
-        "compiled_once_per_worker": all(c["compiled"] == c["size"] <= n_structures
+        "compiled_once_per_worker": all(c.misses == c.size <= n_structures
                                         for c in counts),
         "structures": n_structures,
     }

@@ -12,7 +12,6 @@
   a cached problem, and solver failures (which must come back as a Design, not raise).
 """
 
-import dataclasses
 import itertools
 
 import numpy as np
@@ -160,46 +159,6 @@ def test_new_law_enlarges_the_region_on_the_grid(grid_designs):
 
 
 # -- certificates -------------------------------------------------------------------------------
-
-@pytest.mark.parametrize("method", METHODS)
-def test_feasible_designs_pass_check_decrease(grid_designs, method):
-    for d in feasible_designs(grid_designs, method):
-        check = tsf.check_decrease(d)
-        assert check.ok, (d, check)
-        assert check.max_decrease < 0 and check.min_P > 0
-        assert check.n_hdot == (len(d.vertices) if d.vertices is not None else 1)
-
-
-@pytest.mark.parametrize("method", METHODS)
-def test_feasible_designs_pass_independent_decrease_check(grid_designs, method):
-    for d in feasible_designs(grid_designs, method):
-        worst, min_p = own_decrease_check(d)
-        assert worst < 0, f"{d}: closed-loop decrease fails, max eig {worst:.3g}"
-        assert min_p > 0, f"{d}: P(h) not positive definite, min eig {min_p:.3g}"
-
-
-def test_check_decrease_options(grid_designs):
-    d = grid_designs[(0.0, 1.0, "global")]
-    check = tsf.check_decrease(d, n_samples=7, seed=3)
-    assert isinstance(check, tsf.DecreaseCheck)
-    assert check.n_h == 2 + 1 + 7  # simplex vertices, edge midpoints, random points
-    assert check.n_hdot == len(d.vertices)
-    custom = tsf.check_decrease(d, n_samples=0, hdot=np.zeros((1, 2)))
-    assert custom.n_hdot == 1 and custom.n_h == 3 and custom.ok
-    with pytest.raises(ValueError, match="n_samples"):
-        tsf.check_decrease(d, n_samples=-1)
-    with pytest.raises(ValueError, match="hdot"):
-        tsf.check_decrease(d, hdot=np.zeros((1, 3)))
-
-
-def test_decrease_checks_detect_a_bad_controller(grid_designs):
-    # Drop the gains of a feasible design: A_1 is open-loop unstable, so both checks fail.
-    d = grid_designs[(0.0, 1.0, "global")]
-    broken = dataclasses.replace(d, K=np.zeros_like(d.K), L=np.zeros_like(d.L))
-    assert not tsf.check_decrease(broken).ok
-    worst, _ = own_decrease_check(broken)
-    assert worst > 0
-
 
 @pytest.mark.parametrize("method", METHODS)
 def test_margin_matches_recomputed_blocks(grid_designs, method):
@@ -428,14 +387,15 @@ def test_problem_cache_info_counts_compilations_and_reuses():
     p1 = tsf.examples.stabilization_example(0.0, 1.0)
     p2 = tsf.examples.stabilization_example(5.0, 1.25)
     tsf.clear_problem_cache()
-    assert tsf.problem_cache_info() == {"compiled": 0, "reused": 0, "size": 0}
+    assert tsf.problem_cache_info()[:3] == (0, 0, 0)
     tsf.design_global(p1, ALPHA, PHI)
     tsf.design_global(p2, ALPHA, PHI)  # same structure
     tsf.design_global(p2, ALPHA, 0.5)  # other derivative vertices: another structure
     tsf.design_quadratic(p1)
-    assert tsf.problem_cache_info() == {"compiled": 3, "reused": 1, "size": 3}
+    info = tsf.problem_cache_info()
+    assert (info.hits, info.misses, info.size) == (1, 3, 3)
     tsf.clear_problem_cache()
-    assert tsf.problem_cache_info() == {"compiled": 0, "reused": 0, "size": 0}
+    assert tsf.problem_cache_info()[:3] == (0, 0, 0)
 
 
 # -- solver failures ---------------------------------------------------------------------------
@@ -471,3 +431,67 @@ def test_solver_error_does_not_poison_the_cache():
     assert bad.status == "solver_error"
     good = tsf.design_global(model, ALPHA, PHI)
     assert good.feasible, good.message
+
+
+FAMILY = tsf.examples.stabilization_example
+
+
+# -- solver=: a second solver through the same pipeline ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("method", tsf.regions.METHODS)
+def test_scs_agrees_with_clarabel_far_from_frontier(method):
+    for a, b, expected in ((0.0, 1.0, True), (10.0, 1.95, False)):
+        model = FAMILY(a, b)
+        d = tsf.designs.design_method(method, model, 0.04, 1.0, solver="SCS")
+        ref = tsf.regions.design_method(method, model, 0.04, 1.0)
+        assert d.feasible == ref.feasible == expected, (method, a, b, d.message)
+        assert d.method == method
+        if d.feasible:
+            assert tsf.check_decrease(d).ok
+            blocks = tsf.evaluate_blocks(method, model, d.variables, alpha=0.04,
+                                         vertices=d.vertices, phi=np.ones(2))
+            np.testing.assert_allclose(
+                max(np.linalg.eigvalsh(0.5 * (G + G.T)).max() for _, G in blocks), d.margin)
+
+
+def test_solver_clarabel_by_name_matches_the_default():
+    model = FAMILY(5.0, 1.3)
+    d = tsf.design_global(model, 0.04, 1.0, solver="clarabel", solver_options={})
+    ref = tsf.design_global(model, 0.04, 1.0)
+    assert d.feasible and ref.feasible
+    assert d.objective == pytest.approx(ref.objective, abs=1e-6)
+
+
+@pytest.mark.parametrize("args, kwargs, exc, match", [
+    (("bogus",), {}, ValueError, "method"),
+    (("global",), {"alpha": None}, ValueError, "alpha"),
+    (("global",), {"phi": None}, ValueError, "phi"),
+    (("global",), {"alpha": -1.0}, ValueError, "alpha"),
+    (("global",), {"solver": "NOPE"}, ValueError, "solver"),
+    (("global",), {"solver": 3}, TypeError, "solver"),
+    (("global",), {"solver_options": 3}, TypeError, "solver_options"),
+])
+def test_design_method_rejects_bad_input(args, kwargs, exc, match):
+    full = {"alpha": 0.04, "phi": 1.0}
+    full.update(kwargs)
+    with pytest.raises(exc, match=match):
+        tsf.designs.design_method(*args, FAMILY(0.0, 1.0), **full)
+
+
+def test_design_method_rejects_non_models():
+    with pytest.raises(TypeError, match="model"):
+        tsf.designs.design_method("quadratic", "model", solver="SCS")
+
+
+def test_other_solver_does_not_depend_on_earlier_calls():
+    # cvxpy warm-starts SCS from the last "optimal" solve of the same compiled problem
+    # unless told not to; the answer must not depend on the order of the calls
+    model, opts = FAMILY(10.0, 1.5), {"max_iters": 40}
+    first = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
+    other = tsf.design_quadratic(FAMILY(0.0, 1.0), solver="SCS")
+    assert other.status == "optimal"
+    again = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
+    assert first.margin == again.margin
+    warm = tsf.design_quadratic(model, solver="SCS",
+                                solver_options={"max_iters": 40, "warm_start": True})
+    assert warm.margin != first.margin

@@ -67,11 +67,11 @@ def test_grid_on_the_cluster_is_the_serial_grid(client):
     assert len(info) == 2
     # one compiled problem per structure and worker: the four methods at one phi
     for counts in info.values():
-        assert counts["compiled"] == counts["size"] <= len(regions.METHODS)
-    assert sum(c["compiled"] for c in info.values()) >= len(regions.METHODS)
+        assert counts.misses == counts.size <= len(regions.METHODS)
+    assert sum(c.misses for c in info.values()) >= len(regions.METHODS)
     # every design of the grid ran on a worker, and all but the first of each
     # structure re-solved a compiled problem
-    assert sum(c["compiled"] + c["reused"] for c in info.values()) == grid.n_designs
+    assert sum(c.misses + c.hits for c in info.values()) == grid.n_designs
 
 
 def test_frontier_on_the_cluster_is_the_serial_frontier(client):
