@@ -41,45 +41,7 @@ def feasible_designs(grid_designs, method):
     return found
 
 
-@pytest.fixture(scope="module")
-def design_nol():
-    return tsf.design_local(MODEL, 0.016, 12.0, None, EX.xbar, EX.zeta,
-                            derivative_gain=False)
-
-
-@pytest.fixture(scope="module")
-def design_l():
-    return tsf.design_local(MODEL, 0.006, 28.5, 0.83, EX.xbar, EX.zeta)
-
-
 # -- the sampled decrease of a global design ------------------------------------------------
-
-def own_decrease_check(d: tsf.Design, n_samples: int = 60, seed: int = 0):
-    """max eig of A_cl'P(h) + P(h)A_cl + P(hdot) and min eig of P(h) over samples.
-
-    h: the simplex vertices plus Dirichlet samples; hdot: the design's vertices (or the
-    symmetric-bound vertices for the quadratic design, whose P(hdot) = 0 anyway).
-    """
-    model = d.model
-    r = model.r
-    rng = np.random.default_rng(seed)
-    hs = np.vstack([np.eye(r), rng.dirichlet(np.ones(r), size=n_samples)])
-    hdots = d.vertices if d.vertices is not None else tsf.derivative_vertices(-PHI, PHI, r=r)
-    worst, min_p = -np.inf, np.inf
-    for h in hs:
-        P_h = sum(h[i] * d.P[i] for i in range(r))
-        K_h = sum(h[i] * d.K[i] for i in range(r))
-        A_h = sum(h[i] * model.A[i] for i in range(r))
-        B_h = sum(h[i] * model.B[i] for i in range(r))
-        min_p = min(min_p, np.linalg.eigvalsh(P_h).min())
-        for hd in hdots:
-            L_hd = sum(hd[k] * d.L[k] for k in range(r))
-            P_hd = sum(hd[k] * d.P[k] for k in range(r))
-            A_cl = A_h + B_h @ (K_h + L_hd)
-            Q = A_cl.T @ P_h + P_h @ A_cl + P_hd
-            worst = max(worst, np.linalg.eigvalsh(0.5 * (Q + Q.T)).max())
-    return worst, min_p
-
 
 @pytest.mark.parametrize("method", METHODS)
 def test_feasible_designs_pass_check_decrease(grid_designs, method):
@@ -91,7 +53,7 @@ def test_feasible_designs_pass_check_decrease(grid_designs, method):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_feasible_designs_pass_independent_decrease_check(grid_designs, method):
+def test_feasible_designs_pass_independent_decrease_check(grid_designs, method, own_decrease_check):
     for d in feasible_designs(grid_designs, method):
         worst, min_p = own_decrease_check(d)
         assert worst < 0, f"{d}: closed-loop decrease fails, max eig {worst:.3g}"
@@ -112,7 +74,7 @@ def test_check_decrease_options(grid_designs):
         tsf.check_decrease(d, hdot=np.zeros((1, 3)))
 
 
-def test_decrease_checks_detect_a_bad_controller(grid_designs):
+def test_decrease_checks_detect_a_bad_controller(grid_designs, own_decrease_check):
     # Drop the gains of a feasible design: A_1 is open-loop unstable, so both checks fail.
     d = grid_designs[(0.0, 1.0, "global")]
     broken = dataclasses.replace(d, K=np.zeros_like(d.K), L=np.zeros_like(d.L))

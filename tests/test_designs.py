@@ -62,33 +62,6 @@ def feasible_designs(grid_designs, method):
 
 # -- an independent decrease check ---------------------------------------------------------
 
-def own_decrease_check(d: tsf.Design, n_samples: int = 60, seed: int = 0):
-    """max eig of A_cl'P(h) + P(h)A_cl + P(hdot) and min eig of P(h) over samples.
-
-    h: the simplex vertices plus Dirichlet samples; hdot: the design's vertices (or the
-    symmetric-bound vertices for the quadratic design, whose P(hdot) = 0 anyway).
-    """
-    model = d.model
-    r = model.r
-    rng = np.random.default_rng(seed)
-    hs = np.vstack([np.eye(r), rng.dirichlet(np.ones(r), size=n_samples)])
-    hdots = d.vertices if d.vertices is not None else tsf.derivative_vertices(-PHI, PHI, r=r)
-    worst, min_p = -np.inf, np.inf
-    for h in hs:
-        P_h = sum(h[i] * d.P[i] for i in range(r))
-        K_h = sum(h[i] * d.K[i] for i in range(r))
-        A_h = sum(h[i] * model.A[i] for i in range(r))
-        B_h = sum(h[i] * model.B[i] for i in range(r))
-        min_p = min(min_p, np.linalg.eigvalsh(P_h).min())
-        for hd in hdots:
-            L_hd = sum(hd[k] * d.L[k] for k in range(r))
-            P_hd = sum(hd[k] * d.P[k] for k in range(r))
-            A_cl = A_h + B_h @ (K_h + L_hd)
-            Q = A_cl.T @ P_h + P_h @ A_cl + P_hd
-            worst = max(worst, np.linalg.eigvalsh(0.5 * (Q + Q.T)).max())
-    return worst, min_p
-
-
 def recomputed_margin(d: tsf.Design, phi=None) -> float:
     blocks = tsf.evaluate_blocks(d.method, d.model, d.variables, alpha=d.alpha,
                                  vertices=d.vertices, phi=phi)
@@ -295,7 +268,7 @@ def test_derivative_gain_changes_the_control(grid_designs):
 
 # -- asymmetric bounds ---------------------------------------------------------------------------
 
-def test_asymmetric_bounds():
+def test_asymmetric_bounds(own_decrease_check):
     model = tsf.examples.stabilization_example(5.0, 1.25)
     lower, upper = [-1.0, -0.5], [0.5, 1.0]
     d = tsf.design_global(model, ALPHA, lower=lower, upper=upper)
@@ -329,7 +302,7 @@ def model_r3():
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_three_rule_model_runs_through_every_design(model_r3, method):
+def test_three_rule_model_runs_through_every_design(model_r3, method, own_decrease_check):
     r, n, m = 3, 3, 2
     d = design(method, model_r3)
     assert isinstance(d, tsf.Design) and d.method == method

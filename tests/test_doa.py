@@ -12,17 +12,6 @@ P_ELLIPSE = np.array([[2.0, 0.5], [0.5, 1.0]])
 EXACT = np.pi / np.sqrt(np.linalg.det(P_ELLIPSE))
 
 
-@pytest.fixture(scope="module")
-def design_nol():
-    return tsf.design_local(MODEL, 0.016, 12.0, None, EX.xbar, EX.zeta,
-                            derivative_gain=False)
-
-
-@pytest.fixture(scope="module")
-def design_l():
-    return tsf.design_local(MODEL, 0.006, 28.5, 0.83, EX.xbar, EX.zeta)
-
-
 def _constant(P):
     return np.stack([P, P])
 

@@ -13,16 +13,6 @@ WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
 WITHOUT_L = {"alpha": 0.016, "phi": 12.0, "mu": None, "derivative_gain": False}
 
 
-@pytest.fixture(scope="module")
-def design_l():
-    return tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta, **WITH_L)
-
-
-@pytest.fixture(scope="module")
-def design_nol():
-    return tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta, **WITHOUT_L)
-
-
 # -- the paper's parameters give certified designs ---------------------------------------
 
 def test_paper_parameters_with_L_feasible_and_certified(design_l):

@@ -11,11 +11,6 @@ EX = tsf.examples.doa_example()
 MODEL = EX.model
 
 
-@pytest.fixture(scope="module")
-def design_l():
-    return tsf.design_local(MODEL, 0.006, 28.5, 0.83, EX.xbar, EX.zeta)
-
-
 def _xdot(gains, x, hdot):
     h = MODEL.memberships(x)
     u = (np.tensordot(h, gains.K, axes=1) + np.tensordot(hdot, gains.L, axes=1)) @ x
