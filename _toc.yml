@@ -20,6 +20,7 @@ parts:
   - caption: Beyond the paper
     chapters:
       - file: chapters/07-beyond-the-paper
+      - file: chapters/08-claims-measured
   - caption: Back matter
     chapters:
       - file: book/api

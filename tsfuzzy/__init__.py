@@ -12,12 +12,27 @@ plots       plotting helpers for the chapters (each takes and returns an ``ax``)
 local       the local conditions of Theorem 3 (section 3.2)
 simulation  closed-loop simulation with the exact algebraic loop of L(hdot)
 doa         the domain-of-attraction estimate Omega*(1) and the audit of local designs
+ensemble    many initial states at once: the transient and the true domain of attraction
+readings    readings of a printed local design: which variant of Theorem 3 produced it
 search      systematic searches of the design parameters (alpha, phi, mu)
 solvers     the same conditions posed for another cvxpy solver (a second opinion)
 verdicts    the verdict words of the book's claims, from their evidence
 """
 
-from . import doa, examples, lmis, local, plots, regions, search, simulation, solvers, verdicts
+from . import (
+    doa,
+    ensemble,
+    examples,
+    lmis,
+    local,
+    plots,
+    readings,
+    regions,
+    search,
+    simulation,
+    solvers,
+    verdicts,
+)
 from .designs import (
     DecreaseCheck,
     Design,
@@ -47,11 +62,13 @@ __all__ = [
     "design_local",
     "design_quadratic",
     "doa",
+    "ensemble",
     "evaluate_blocks",
     "examples",
     "lmis",
     "local",
     "plots",
+    "readings",
     "regions",
     "search",
     "simulation",

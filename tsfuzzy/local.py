@@ -47,7 +47,9 @@ __all__ = [
     "EPS",
     "FAMILIES",
     "FAMILY_TOL",
+    "Q_FORMS",
     "SOLVER_DEFAULTS",
+    "X_CORNERS",
     "LocalDesign",
     "check_local_inputs",
     "design_local",
@@ -117,6 +119,19 @@ def _zeta(zeta: Any, r: int, n: int) -> list[np.ndarray]:
             raise ValueError(f"zeta[{v}] must hold at least one row (s_v >= 1)")
         out.append(z)
     return out
+
+
+#: Forms of the Q blocks (see :func:`local_blocks`) and corners of the X blocks.
+Q_FORMS = ("statement", "no-mu", "pdc")
+X_CORNERS = ("(1-mu)^2", "1-mu^2")
+
+
+def _reading(q_form: Any, x_corner: Any) -> tuple[str, str]:
+    if q_form not in Q_FORMS:
+        raise ValueError(f"q_form must be one of {Q_FORMS}, got {q_form!r}")
+    if x_corner not in X_CORNERS:
+        raise ValueError(f"x_corner must be one of {X_CORNERS}, got {x_corner!r}")
+    return q_form, x_corner
 
 
 def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
@@ -191,7 +206,8 @@ def _q_block(V: dict, A: Sequence, B: Sequence, z: np.ndarray, vert: np.ndarray,
 
 def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarray,
                  mu: np.ndarray | None, xbar: np.ndarray, zeta: Sequence[np.ndarray],
-                 vertices: np.ndarray, bmat: Callable) -> dict[str, list[Block]]:
+                 vertices: np.ndarray, bmat: Callable, *, q_form: str = "statement",
+                 x_corner: str = "(1-mu)^2") -> dict[str, list[Block]]:
     """Blocks of Theorem 3 other than eq. theo_suff, by family; each must be ``<= 0``.
 
     Parameters
@@ -211,6 +227,14 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
         Vertices of ``D_p``.
     bmat : callable
         ``cvxpy.bmat`` or ``numpy.block``.
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        The Q blocks as stated (default); ``"no-mu"``: ``mu`` left out of their corner
+        (``-phi_v^2`` instead of ``-mu_v^2 phi_v^2``); ``"pdc"``: as for the traditional
+        PDC law, corner ``-phi_v^2`` and no ``U`` terms in the row. The last two are not
+        Theorem 3: they are readings used to diagnose matrices printed in the paper.
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        The corner of the X blocks: ``-(1 - mu_v)^2`` as in eq. Xiuq (default), or
+        ``-(1 - mu_v^2)`` as in the scalar step of the paper's proof.
 
     Returns
     -------
@@ -235,6 +259,7 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
     T, R, H = V["T"], V["R"], V["H"]
     U = V.get("U")
     r, n = len(A), A[0].shape[0]
+    q_form, x_corner = _reading(q_form, x_corner)
     eye = np.eye(n)
     out: dict[str, list[Block]] = {"omega1": [], "Q": [], "X": [], "lyapQF": []}
 
@@ -247,23 +272,26 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
             out["omega1"].append((f"omega1[{i},{k}]",
                                   bmat([[-T[i], col], [col.T, scal(-xbar[k] ** 2)]])))
     for v in range(r):
-        corner = -(mu[v] ** 2) * phi[v] ** 2 if U is not None else -phi[v] ** 2
+        corner = (-(mu[v] ** 2) * phi[v] ** 2 if U is not None and q_form == "statement"
+                  else -phi[v] ** 2)
+        VQ = V if q_form != "pdc" else {k: val for k, val in V.items() if k != "U"}
         for q, zrow in enumerate(zeta[v]):
             z = zrow[None, :]  # (1, n)
             for ell, vert in enumerate(np.asarray(vertices, dtype=float)):
                 for i in range(r):
                     out["Q"].append((f"Q[{i},{i},v{v},q{q},l{ell}]",
-                                     _q_block(V, A, B, z, vert, v, i, i, corner, bmat)))
+                                     _q_block(VQ, A, B, z, vert, v, i, i, corner, bmat)))
                     for j in range(i + 1, r):
                         out["Q"].append((f"Q[{i},{j},v{v},q{q},l{ell}]+Q[{j},{i},...]",
-                                         _q_block(V, A, B, z, vert, v, i, j, corner, bmat)
-                                         + _q_block(V, A, B, z, vert, v, j, i, corner,
+                                         _q_block(VQ, A, B, z, vert, v, i, j, corner, bmat)
+                                         + _q_block(VQ, A, B, z, vert, v, j, i, corner,
                                                     bmat)))
             if U is not None:
                 for i in range(r):
                     lo = z @ (B[i] @ U[v])
+                    xc = -(1 - mu[v]) ** 2 if x_corner == "(1-mu)^2" else -(1 - mu[v] ** 2)
                     out["X"].append((f"X[{i},v{v},q{q}]",
-                                     bmat([[-T[i], lo.T], [lo, scal(-(1 - mu[v]) ** 2)]])))
+                                     bmat([[-T[i], lo.T], [lo, scal(xc)]])))
     for i in range(r):
         out["lyapQF"].append((f"lyapQF[{i}]", -R - R.T + T[i] + H))
     return out
@@ -271,7 +299,9 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
 
 def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alpha: float,
                           phi: ArrayLike, mu: ArrayLike | None, xbar: ArrayLike,
-                          zeta: Sequence[ArrayLike]) -> dict[str, list[tuple[str, np.ndarray]]]:
+                          zeta: Sequence[ArrayLike], *, q_form: str = "statement",
+                          x_corner: str = "(1-mu)^2"
+                          ) -> dict[str, list[tuple[str, np.ndarray]]]:
     """Every LMI block of Theorem 3 evaluated with numpy, by family.
 
     Parameters
@@ -285,6 +315,10 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     mu : float or (r,) array_like or None
     xbar : (n,) array_like
     zeta : list of r (s_v, n) array_like
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        As in :func:`local_blocks`.
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        As in :func:`local_blocks`.
 
     Returns
     -------
@@ -313,13 +347,15 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     out = {"theo_suff": lmis.global_blocks(V, A, B, [alpha * a for a in A],
                                            [alpha * b for b in B], alpha, vertices,
                                            np.block)}
-    out.update(local_blocks(V, A, B, alpha, phi, mu, xbar, zeta, vertices, np.block))
+    out.update(local_blocks(V, A, B, alpha, phi, mu, xbar, zeta, vertices, np.block,
+                            q_form=q_form, x_corner=x_corner))
     return {f: out[f] for f in FAMILIES}
 
 
 def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
                       phi: ArrayLike, mu: ArrayLike | None, xbar: ArrayLike,
-                      zeta: Sequence[ArrayLike], by_block: bool = False) -> dict:
+                      zeta: Sequence[ArrayLike], by_block: bool = False, *,
+                      q_form: str = "statement", x_corner: str = "(1-mu)^2") -> dict:
     """Largest eigenvalue of the ``R``-free form of each local family.
 
     The congruence ``diag(R', 1)`` maps the blocks written with ``P_i``, ``K_j``, ``L_k``
@@ -350,6 +386,10 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
         The gradient vertices.
     by_block : bool, optional
         Return the largest eigenvalue of every block instead of every family.
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        As in :func:`local_blocks`.
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        As in :func:`local_blocks`.
 
     Returns
     -------
@@ -392,7 +432,7 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
         V["U"] = list(L)
     vertices = derivative_vertices(-phi, phi)
     fams = local_blocks(V, list(model.A), list(model.B), 1.0, phi, mu, xbar, zeta,
-                        vertices, np.block)
+                        vertices, np.block, q_form=q_form, x_corner=x_corner)
     keys = ["omega1", "Q"] + (["X"] if has_l else [])
     if by_block:
         return {f: _margins(fams[f]) for f in keys}
@@ -465,7 +505,8 @@ class LocalDesign(Design):
 def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | None,
                  xbar: ArrayLike, zeta: Sequence[ArrayLike], derivative_gain: bool = True,
                  solver_options: dict | None = None, *, eps: float = EPS,
-                 tol: float = FAMILY_TOL) -> LocalDesign:
+                 tol: float = FAMILY_TOL, q_form: str = "statement",
+                 x_corner: str = "(1-mu)^2") -> LocalDesign:
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
 
     Poses eq. theo_suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
@@ -502,6 +543,13 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
         Margin of the strict inequalities.
     tol : float, optional
         Certificate tolerance on the non-strict families.
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        The form of the Q blocks (see :func:`local_blocks`); the variants are readings
+        used to diagnose the paper's printed matrices, not Theorem 3, and the
+        certificate then checks the variant. Default: the statement.
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        The corner of the X blocks (see :func:`local_blocks`); ``"1-mu^2"`` is the
+        proof's scalar step, a variant for the same purpose.
 
     Returns
     -------
@@ -552,6 +600,7 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     model, phi, mu, xbar, zeta = check_local_inputs(model, phi, mu, xbar, zeta,
                                                     derivative_gain)
     alpha = positive_scalar("alpha", alpha)
+    q_form, x_corner = _reading(q_form, x_corner)
     eps = positive_scalar("eps", eps)
     tol = positive_scalar("tol", tol)
     if not derivative_gain:
@@ -579,7 +628,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                               alpha, vertices, cp.bmat)
     for _, G in theo:
         constraints.append(sym(G) << -eps * np.eye(G.shape[0]))
-    fams = local_blocks(V, A, B, alpha, phi, mu, xbar, zeta, vertices, cp.bmat)
+    fams = local_blocks(V, A, B, alpha, phi, mu, xbar, zeta, vertices, cp.bmat,
+                        q_form=q_form, x_corner=x_corner)
     for fam in ("omega1", "Q", "X", "lyapQF"):
         for _, G in fams[fam]:
             constraints.append(sym(G) << 0)
@@ -623,7 +673,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
         values["T"] = 0.5 * (values["T"] + np.transpose(values["T"], (0, 2, 1)))
         values["H"] = 0.5 * (values["H"] + values["H"].T)
         H = values["H"]
-        evaluated = evaluate_local_blocks(model, values, alpha, phi, mu, xbar, zeta)
+        evaluated = evaluate_local_blocks(model, values, alpha, phi, mu, xbar, zeta,
+                                          q_form=q_form, x_corner=x_corner)
         for fam, blocks in evaluated.items():
             bm = _margins(blocks)
             block_margins.update({f"{fam}:{k}": val for k, val in bm.items()})
