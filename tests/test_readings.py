@@ -132,3 +132,9 @@ def test_bad_input():
         readings.common_ellipse(-P_P)
     with pytest.raises(ValueError, match="n must be a positive integer"):
         readings.rounding_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA, n=0)
+
+
+def test_a_variant_design_says_so_in_its_method():
+    d = tsf.design_local(MODEL, 0.006, 28.5, 0.83, BOX25, ZETA, q_form="no-mu")
+    assert d.method == "local [q_form=no-mu, x_corner=(1-mu)^2]"
+    assert tsf.design_local(MODEL, 0.006, 28.5, 0.83, XBAR, ZETA).method == "local"

@@ -554,7 +554,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     Returns
     -------
     LocalDesign
-        ``method`` is ``"local"`` or ``"local-noL"``; ``K_j = S_j R^{-1}``,
+        ``method`` is ``"local"`` or ``"local-noL"`` (followed by the variant in brackets
+        when ``q_form`` or ``x_corner`` is not the default); ``K_j = S_j R^{-1}``,
         ``L_k = U_k R^{-1}``, ``P_k = R^{-T} T_k R^{-1}``.
 
     Raises
@@ -662,6 +663,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
         status, message = "solver_error", f"the solver failed: {type(exc).__name__}: {exc}"
 
     method = "local" if derivative_gain else "local-noL"
+    if (q_form, x_corner) != (Q_FORMS[0], X_CORNERS[0]):  # a variant, not Theorem 3
+        method += f" [q_form={q_form}, x_corner={x_corner}]"
     nanK = np.full((r, m, n), np.nan)
     K, L, P = nanK, (nanK.copy() if derivative_gain else np.zeros((r, m, n))), \
         np.full((r, n, n), np.nan)
