@@ -501,7 +501,7 @@ class Basin:
         Parameters
         ----------
         horizon : float
-            At most :attr:`t_final`.
+            At most ``t_final``.
 
         Returns
         -------

@@ -121,8 +121,9 @@ def _zeta(zeta: Any, r: int, n: int) -> list[np.ndarray]:
     return out
 
 
-#: Forms of the Q blocks (see :func:`local_blocks`) and corners of the X blocks.
+#: Forms of the Q blocks (see :func:`local_blocks`); the first is the statement.
 Q_FORMS = ("statement", "no-mu", "pdc")
+#: Corners of the X blocks (see :func:`local_blocks`); the first is eq. Xiuq.
 X_CORNERS = ("(1-mu)^2", "1-mu^2")
 
 

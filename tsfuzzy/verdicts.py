@@ -14,10 +14,15 @@ import numpy as np
 __all__ = ["DIFFERENCE", "NOT_CHECKED", "NOT_REPRODUCED", "REPRODUCED", "VERDICTS",
            "verdict"]
 
+#: The claim holds and the numbers agree with the paper's.
 REPRODUCED = "reproduced"
+#: The claim holds, with a difference the book states.
 DIFFERENCE = "reproduced with a difference"
+#: The claim does not hold on the evidence.
 NOT_REPRODUCED = "not reproduced"
+#: The claim could not be checked.
 NOT_CHECKED = "not checked"
+#: The four words, in this order.
 VERDICTS = (REPRODUCED, DIFFERENCE, NOT_REPRODUCED, NOT_CHECKED)
 
 
