@@ -12,6 +12,8 @@ results       the result objects of designs and certificates
 certificates  numpy re-evaluation of the blocks, the sampled decrease, the audit
 simulation    closed-loop simulation with the exact algebraic loop of L(hdot)
 doa           the domain-of-attraction estimate Omega*(1) (geometry)
+ensemble      many initial states at once: the transient and the true domain of attraction
+readings      readings of a printed local design: which variant of Theorem 3 produced it
 regions       feasibility grids and frontiers over a parameter plane (chapter 4)
 search        systematic searches of the design parameters (alpha, phi, mu)
 plots         plotting helpers for the chapters (each takes and returns an ``ax``)
@@ -26,11 +28,13 @@ compiled problems, one solve path (Clarabel by default, any installed cvxpy solv
 from . import (
     certificates,
     doa,
+    ensemble,
     examples,
     lmis,
     local,
     methods,
     plots,
+    readings,
     regions,
     results,
     search,
@@ -66,6 +70,7 @@ __all__ = [
     "design_local",
     "design_quadratic",
     "doa",
+    "ensemble",
     "evaluate_blocks",
     "examples",
     "lmis",
@@ -73,6 +78,7 @@ __all__ = [
     "methods",
     "plots",
     "problem_cache_info",
+    "readings",
     "regions",
     "results",
     "search",

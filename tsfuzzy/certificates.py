@@ -94,7 +94,9 @@ def evaluate_blocks(method: str, model: TSModel, variables: dict[str, np.ndarray
 
 def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alpha: float,
                           phi: ArrayLike, mu: ArrayLike | None, xbar: ArrayLike,
-                          zeta: Sequence[ArrayLike]) -> dict[str, list[tuple[str, np.ndarray]]]:
+                          zeta: Sequence[ArrayLike], *, q_form: str = "statement",
+                          x_corner: str = "(1-mu)^2"
+                          ) -> dict[str, list[tuple[str, np.ndarray]]]:
     """Every LMI block of Theorem 3 evaluated with numpy, by family.
 
     Parameters
@@ -108,6 +110,11 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     mu : float or (r,) array_like or None
     xbar : (n,) array_like
     zeta : list of r (s_v, n) array_like
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        As in :func:`tsfuzzy.lmis.local_blocks` (a reading of the paper, not Theorem 3,
+        unless it is the default).
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        As in :func:`tsfuzzy.lmis.local_blocks`.
 
     Returns
     -------
@@ -130,15 +137,17 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     model, phi, mu, xbar, zeta = _validation.local_inputs(model, phi, mu, xbar, zeta, has_u)
     alpha = _validation.positive_scalar("alpha", alpha)
     spec = _methods.get("local" if has_u else "local-noL")
+    q_form, x_corner = lmis.check_reading(q_form, x_corner)
     data = dict(_backend.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
-                vertices=derivative_vertices(-phi, phi))
+                vertices=derivative_vertices(-phi, phi), q_form=q_form, x_corner=x_corner)
     out = _backend.evaluate(spec, variables, data, model.r, model.n, model.m)
     return {f: out[f] for f in FAMILIES}
 
 
 def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
                       phi: ArrayLike, mu: ArrayLike | None, xbar: ArrayLike,
-                      zeta: Sequence[ArrayLike], by_block: bool = False) -> dict:
+                      zeta: Sequence[ArrayLike], by_block: bool = False, *,
+                      q_form: str = "statement", x_corner: str = "(1-mu)^2") -> dict:
     """Largest eigenvalue of the ``R``-free form of each local family.
 
     The congruence ``diag(R', 1)`` maps the blocks written with ``P_i``, ``K_j``, ``L_k``
@@ -169,6 +178,11 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
         The gradient vertices.
     by_block : bool, optional
         Return the largest eigenvalue of every block instead of every family.
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        As in :func:`tsfuzzy.lmis.local_blocks` (a reading of the paper, not Theorem 3,
+        unless it is the default).
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        As in :func:`tsfuzzy.lmis.local_blocks`.
 
     Returns
     -------
@@ -210,7 +224,7 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
         V["U"] = list(L)
     vertices = derivative_vertices(-phi, phi)
     fams = lmis.local_blocks(V, list(model.A), list(model.B), 1.0, phi, mu, xbar, zeta,
-                             vertices, np.block)
+                             vertices, np.block, q_form=q_form, x_corner=x_corner)
     keys = ["omega1", "Q"] + (["X"] if has_l else [])
     if by_block:
         return {f: _backend.margins(fams[f]) for f in keys}

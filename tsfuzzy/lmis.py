@@ -32,8 +32,11 @@ from typing import Any, Self
 import numpy as np
 
 __all__ = [
+    "Q_FORMS",
+    "X_CORNERS",
     "BlockLabel",
     "VariableSpec",
+    "check_reading",
     "congruence",
     "flf_variables",
     "global_blocks",
@@ -467,9 +470,43 @@ def _q_block(V: dict, A: Sequence, B: Sequence, z: np.ndarray, vert: np.ndarray,
     return bmat([[-T[i], low.T], [low, np.array([[float(corner)]])]])
 
 
+#: Forms of the Q blocks (see :func:`local_blocks`); the first is the statement.
+Q_FORMS = ("statement", "no-mu", "pdc")
+#: Corners of the X blocks (see :func:`local_blocks`); the first is eq-xiuq.
+X_CORNERS = ("(1-mu)^2", "1-mu^2")
+
+
+def check_reading(q_form: Any, x_corner: Any) -> tuple[str, str]:
+    """Check the ``q_form`` and ``x_corner`` options of :func:`local_blocks`.
+
+    Parameters
+    ----------
+    q_form : str
+        One of :data:`Q_FORMS`.
+    x_corner : str
+        One of :data:`X_CORNERS`.
+
+    Returns
+    -------
+    (str, str)
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> tsf.lmis.check_reading("statement", "(1-mu)^2")
+    ('statement', '(1-mu)^2')
+    """
+    if q_form not in Q_FORMS:
+        raise ValueError(f"q_form must be one of {Q_FORMS}, got {q_form!r}")
+    if x_corner not in X_CORNERS:
+        raise ValueError(f"x_corner must be one of {X_CORNERS}, got {x_corner!r}")
+    return q_form, x_corner
+
+
 def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarray,
                  mu: np.ndarray | None, xbar: np.ndarray, zeta: Sequence[np.ndarray],
-                 vertices: np.ndarray, bmat: Callable) -> dict[str, list[Block]]:
+                 vertices: np.ndarray, bmat: Callable, *, q_form: str = "statement",
+                 x_corner: str = "(1-mu)^2") -> dict[str, list[Block]]:
     """Blocks of Theorem 3 other than eq-theo-suff, by family; each must be ``<= 0``.
 
     Parameters
@@ -489,6 +526,14 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
         Vertices of ``D_p``.
     bmat : callable
         ``cvxpy.bmat`` or ``numpy.block``.
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        The Q blocks as stated (default); ``"no-mu"``: ``mu`` left out of their corner
+        (``-phi_v^2`` instead of ``-mu_v^2 phi_v^2``); ``"pdc"``: as for the traditional
+        PDC law, corner ``-phi_v^2`` and no ``U`` terms in the row. The last two are not
+        Theorem 3: they are readings used to diagnose matrices printed in the paper.
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        The corner of the X blocks: ``-(1 - mu_v)^2`` as in eq-xiuq (default), or
+        ``-(1 - mu_v^2)`` as in the scalar step of the paper's proof.
 
     Returns
     -------
@@ -513,6 +558,8 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
     T, R, H = V["T"], V["R"], V["H"]
     U = V.get("U")
     r, n = len(A), A[0].shape[0]
+    q_form, x_corner = check_reading(q_form, x_corner)
+    VQ = V if q_form != "pdc" else {k: val for k, val in V.items() if k != "U"}
     eye = np.eye(n)
     out: dict[str, list[Block]] = {"omega1": [], "Q": [], "X": [], "lyapQF": []}
 
@@ -525,24 +572,26 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
             out["omega1"].append((_lab("omega1", (i, k), f"omega1[{i},{k}]"),
                                   bmat([[-T[i], col], [col.T, scal(-xbar[k] ** 2)]])))
     for v in range(r):
-        corner = -(mu[v] ** 2) * phi[v] ** 2 if U is not None else -phi[v] ** 2
+        corner = (-(mu[v] ** 2) * phi[v] ** 2 if U is not None and q_form == "statement"
+                  else -phi[v] ** 2)
         for q, zrow in enumerate(zeta[v]):
             z = zrow[None, :]  # (1, n)
             for ell, vert in enumerate(np.asarray(vertices, dtype=float)):
                 for i in range(r):
                     out["Q"].append((_lab("Q", (i, i, v, q, ell), f"Q[{i},{i},v{v},q{q},l{ell}]"),
-                                     _q_block(V, A, B, z, vert, v, i, i, corner, bmat)))
+                                     _q_block(VQ, A, B, z, vert, v, i, i, corner, bmat)))
                     for j in range(i + 1, r):
                         out["Q"].append((_lab("Q", (i, j, v, q, ell),
                                               f"Q[{i},{j},v{v},q{q},l{ell}]+Q[{j},{i},...]"),
-                                         _q_block(V, A, B, z, vert, v, i, j, corner, bmat)
-                                         + _q_block(V, A, B, z, vert, v, j, i, corner,
+                                         _q_block(VQ, A, B, z, vert, v, i, j, corner, bmat)
+                                         + _q_block(VQ, A, B, z, vert, v, j, i, corner,
                                                     bmat)))
             if U is not None:
                 for i in range(r):
                     lo = z @ (B[i] @ U[v])
+                    xc = -(1 - mu[v]) ** 2 if x_corner == X_CORNERS[0] else -(1 - mu[v] ** 2)
                     out["X"].append((_lab("X", (i, v, q), f"X[{i},v{v},q{q}]"),
-                                     bmat([[-T[i], lo.T], [lo, scal(-(1 - mu[v]) ** 2)]])))
+                                     bmat([[-T[i], lo.T], [lo, scal(xc)]])))
     for i in range(r):
         out["lyapQF"].append((_lab("lyapQF", (i,), f"lyapQF[{i}]"), -R - R.T + T[i] + H))
     return out

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 
 from . import _backend, _validation
 from . import methods as _methods
-from .lmis import local_blocks
+from .lmis import Q_FORMS, X_CORNERS, check_reading, local_blocks
 from .models import TSModel
 from .polytope import derivative_vertices
 from .results import EPS, FAMILY_TOL, LocalDesign
@@ -50,7 +50,9 @@ __all__ = [
     "EPS",
     "FAMILIES",
     "FAMILY_TOL",
+    "Q_FORMS",
     "SOLVER_DEFAULTS",
+    "X_CORNERS",
     "LocalDesign",
     "check_local_inputs",
     "design_local",
@@ -128,7 +130,8 @@ def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
 def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | None,
                  xbar: ArrayLike, zeta: Sequence[ArrayLike], derivative_gain: bool = True,
                  solver_options: dict | None = None, *, solver: str | None = None,
-                 eps: float = EPS, tol: float = FAMILY_TOL) -> LocalDesign:
+                 eps: float = EPS, tol: float = FAMILY_TOL, q_form: str = "statement",
+                 x_corner: str = "(1-mu)^2") -> LocalDesign:
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
 
     Poses eq-theo-suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
@@ -168,11 +171,19 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
         Margin of the strict inequalities.
     tol : float, optional
         Certificate tolerance on the non-strict families.
+    q_form : {"statement", "no-mu", "pdc"}, optional
+        The form of the Q blocks (see :func:`tsfuzzy.lmis.local_blocks`); the variants are
+        readings used to diagnose the paper's printed matrices, not Theorem 3, and the
+        certificate then checks the variant. Default: the statement.
+    x_corner : {"(1-mu)^2", "1-mu^2"}, optional
+        The corner of the X blocks (see :func:`tsfuzzy.lmis.local_blocks`); ``"1-mu^2"``
+        is the proof's scalar step, a variant for the same purpose.
 
     Returns
     -------
     LocalDesign
-        ``method`` is ``"local"`` or ``"local-noL"``; ``K_j = S_j R^{-1}``,
+        ``method`` is ``"local"`` or ``"local-noL"`` (followed by the variant in brackets
+        when ``q_form`` or ``x_corner`` is not the default); ``K_j = S_j R^{-1}``,
         ``L_k = U_k R^{-1}``, ``P_k = R^{-T} T_k R^{-1}``.
 
     Raises
@@ -219,6 +230,7 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     alpha = _validation.positive_scalar("alpha", alpha)
     eps = _validation.positive_scalar("eps", eps)
     tol = _validation.positive_scalar("tol", tol)
+    q_form, x_corner = check_reading(q_form, x_corner)
     if not derivative_gain:
         mu = None
     name = _backend.solver_name(solver)
@@ -228,7 +240,7 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     method = "local" if derivative_gain else "local-noL"
     vertices = derivative_vertices(-phi, phi)
     data = dict(_backend.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
-                vertices=vertices)
+                vertices=vertices, q_form=q_form, x_corner=x_corner)
     # the data are constants of this problem: it is compiled for this call only
     form = _backend.Formulation(_methods.get(method), model.r, model.n, model.m, data, (),
                                 (), objective="logdet", eps=eps, cache=False,
@@ -245,6 +257,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
             feasible = False
             message = f"H is not positive definite (smallest eigenvalue {h_eigs.min():.3g})"
     family_margins = {f: out.family_margins.get(f, float("nan")) for f in FAMILIES}
+    if (q_form, x_corner) != (Q_FORMS[0], X_CORNERS[0]):  # a variant, not Theorem 3
+        method += f" [q_form={q_form}, x_corner={x_corner}]"
     return LocalDesign(method=method, feasible=feasible, K=out.K, L=out.L, P=out.P,
                        margin=family_margins["theo_suff"], status=out.status,
                        solve_time=out.solve_time, wall_time=time.perf_counter() - start,
@@ -273,7 +287,7 @@ def _corner_scaling(model: TSModel, data: dict) -> dict[str, list[np.ndarray]]:
         zero["U"] = [np.zeros((m, n))] * r
     corners = local_blocks(zero, data["A"], data["B"], data["alpha"], data["phi"],
                            data["mu"], data["xbar"], data["zeta"], data["vertices"],
-                           np.block)
+                           np.block, q_form=data["q_form"], x_corner=data["x_corner"])
     out: dict[str, list[np.ndarray]] = {}
     for fam in ("omega1", "Q", "X"):
         out[fam] = []

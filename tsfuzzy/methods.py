@@ -175,7 +175,8 @@ def _local_blocks(V: dict, data: dict, bmat: Callable) -> dict:
                                            data["alpha"], data["vertices"], bmat)}
     out.update(lmis.local_blocks(V, data["A"], data["B"], data["alpha"], data["phi"],
                                  data["mu"], data["xbar"], data["zeta"], data["vertices"],
-                                 bmat))
+                                 bmat, q_form=data.get("q_form", lmis.Q_FORMS[0]),
+                                 x_corner=data.get("x_corner", lmis.X_CORNERS[0])))
     return out
 
 
