@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 NBVAL_SANITIZE_CFG := tests/nbval_sanitize.cfg
 NBVAL_SANITIZE := $(if $(wildcard $(NBVAL_SANITIZE_CFG)),--nbval-sanitize-with $(NBVAL_SANITIZE_CFG))
 
-.PHONY: venv test book browser-test clean
+.PHONY: venv test book lab browser-test format benchmarks clean
 
 venv: $(STAMP)
 
@@ -25,6 +25,24 @@ test: venv
 book: venv
 	rm -rf _build/html _build/.doctrees
 	$(VENV)/bin/jupyter-book build . -W --keep-going -n
+
+# JupyterLab from .venv on the repository (file browser opened on chapters/); its
+# kernel is the venv's Python, where tsfuzzy is installed (editable). News and update
+# checks are off: the server asks nothing of the network. LAB_ARGS adds options
+# (the browser test passes --no-browser, a port, a token and a copy of the notebooks).
+LAB_ARGS ?=
+lab: venv
+	$(VENV)/bin/jupyter lab --ServerApp.root_dir=. --LabApp.default_url=/lab/tree/chapters \
+		--LabApp.news_url=None --LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate \
+		$(LAB_ARGS)
+
+# Code cells of the notebooks (chapters/, book/) formatted to 88 columns (chapters/ruff.toml, book/ruff.toml).
+format: venv
+	$(VENV)/bin/ruff format chapters/*.ipynb book/*.ipynb
+
+# Every benchmark, recorded in benchmarks/results.json from a clean checkout of HEAD.
+benchmarks: venv
+	$(VPY) benchmarks/run_all.py
 
 # The built book in headless Chromium (Debian's chromium; run `make book` first).
 # Installs chromium with apt-get when it is missing and we are root (as in CI).
