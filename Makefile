@@ -27,13 +27,17 @@ book: venv
 	$(VENV)/bin/jupyter-book build . -W --keep-going -n
 
 # JupyterLab from .venv on the repository (file browser opened on chapters/); its
-# kernel is the venv's Python, where tsfuzzy is installed (editable). News and update
-# checks are off: the server asks nothing of the network. LAB_ARGS adds options
-# (the browser test passes --no-browser, a port, a token and a copy of the notebooks).
+# kernel is the venv's Python, where tsfuzzy is installed (editable). News, update checks
+# and the extension manager's PyPI listing are off: the server asks nothing of the network
+# (the environment is pinned). As root (CI, containers) it needs --allow-root. LAB_ROOT changes the folder
+# served and LAB_ARGS adds options (the browser test serves a copy of the notebooks,
+# with --no-browser, a port and a token).
+LAB_ROOT ?= .
 LAB_ARGS ?=
 lab: venv
-	$(VENV)/bin/jupyter lab --ServerApp.root_dir=. --LabApp.default_url=/lab/tree/chapters \
+	$(VENV)/bin/jupyter lab --ServerApp.root_dir=$(LAB_ROOT) --LabApp.default_url=/lab/tree/chapters \
 		--LabApp.news_url=None --LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate \
+		--LabApp.extension_manager=readonly $(if $(filter 0,$(shell id -u)),--allow-root) \
 		$(LAB_ARGS)
 
 # Code cells of the notebooks (chapters/, book/) formatted to 88 columns (chapters/ruff.toml, book/ruff.toml).

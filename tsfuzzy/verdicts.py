@@ -14,10 +14,15 @@ import numpy as np
 __all__ = ["DIFFERENCE", "NOT_CHECKED", "NOT_REPRODUCED", "REPRODUCED", "VERDICTS",
            "verdict"]
 
+#: The claim holds as the paper states it.
 REPRODUCED = "reproduced"
+#: The claim holds with a difference that the book states.
 DIFFERENCE = "reproduced with a difference"
+#: The evidence contradicts the claim.
 NOT_REPRODUCED = "not reproduced"
+#: The book does not check the claim.
 NOT_CHECKED = "not checked"
+#: The four verdict words, in this order.
 VERDICTS = (REPRODUCED, DIFFERENCE, NOT_REPRODUCED, NOT_CHECKED)
 
 

@@ -20,18 +20,17 @@ import functools
 import http.server
 import os
 import re
-import shutil
 import threading
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
+from _browsing import offline
 
 ROOT = Path(__file__).resolve().parents[2]
 # BOOK_HTML points the test at a build elsewhere (e.g. jupyter-book --path-output DIR).
 HTML = Path(os.environ.get("BOOK_HTML", ROOT / "_build" / "html"))
 SHOTS = HTML.parent / "screenshots"
-CHROMIUM = os.environ.get("CHROMIUM", shutil.which("chromium") or "/usr/bin/chromium")
 
 # Messages that a bare Jupyter Book 1 page logs in Chromium, accepted by exact text:
 # sphinx-book-theme logs this when the browser has no stored theme mode yet (every
@@ -70,22 +69,6 @@ def server():
     httpd.server_close()
 
 
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    if not Path(CHROMIUM).exists():
-        pytest.fail(f"Chromium not found at {CHROMIUM}: install Debian's chromium "
-                    "(.ci/run does) or set CHROMIUM=/path/to/chromium")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update",
-            "--disable-sync"])
-        yield b
-        b.close()
-
-
 @functools.cache
 def _ids(path: Path) -> frozenset[str]:
     text = path.read_text(encoding="utf-8", errors="replace")
@@ -101,19 +84,10 @@ def test_the_book_was_built():
 def test_page(page_path: str, server: str, browser) -> None:
     context = browser.new_context(viewport={"width": 1280, "height": 900})
     page = context.new_page()
-    external: list[str] = []
+    external = offline(page)
     console_errors: list[str] = []
     failed: list[str] = []
 
-    def route(r):
-        host = urlsplit(r.request.url).hostname
-        if r.request.url.startswith(("data:", "blob:")) or host == "127.0.0.1":
-            r.continue_()
-        else:
-            external.append(r.request.url)
-            r.abort()
-
-    page.route("**/*", route)
     page.on("console", lambda m: console_errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: console_errors.append(f"uncaught: {e}"))
     page.on("requestfailed", lambda r: failed.append(r.url))
