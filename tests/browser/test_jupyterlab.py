@@ -22,6 +22,7 @@ kernel included, which the server starts in a session of its own).
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import os
 import re
@@ -66,7 +67,7 @@ def _stop(group: int, known: list[psutil.Process]) -> list[str]:
         os.killpg(group, signal.SIGTERM)  # the server shuts its kernels down
     except ProcessLookupError:
         pass
-    gone, alive = psutil.wait_procs(known, timeout=20)
+    _, alive = psutil.wait_procs(known, timeout=20)
     for proc in alive:
         try:
             proc.kill()
@@ -76,7 +77,7 @@ def _stop(group: int, known: list[psutil.Process]) -> list[str]:
         os.killpg(group, signal.SIGKILL)
     except ProcessLookupError:
         pass
-    gone, alive = psutil.wait_procs(known, timeout=10)
+    _, alive = psutil.wait_procs(known, timeout=10)
     return [f"{p.pid} {p.name()}" for p in alive if p.is_running()
             and p.status() != psutil.STATUS_ZOMBIE]
 
@@ -184,7 +185,7 @@ def _sanitize(text: str) -> str:
     if SANITIZE.exists():  # nbval's file: pairs of lines "regex: ..." / "replace: ..."
         lines = [ln.strip() for ln in SANITIZE.read_text().splitlines()]
         pairs = [(a.split(":", 1)[1].strip(), b.split(":", 1)[1].strip())
-                 for a, b in zip(lines, lines[1:])
+                 for a, b in itertools.pairwise(lines)
                  if a.startswith("regex:") and b.startswith("replace:")]
         for regex, replace in pairs:
             text = re.sub(regex, replace, text)
@@ -196,7 +197,7 @@ def test_a_reader_runs_chapter_1_in_jupyterlab(lab, browser):
     digest = hashlib.sha256(committed.read_bytes()).hexdigest()
     nb = json.loads(committed.read_text(encoding="utf-8"))
     last, expected_text, kinds, stderr = _expected(nb)
-    assert "error" not in sum(kinds, []), "the committed chapter stores an error output"
+    assert not any("error" in k for k in kinds), "the committed chapter stores an error output"
 
     context = browser.new_context(viewport={"width": 1280, "height": 900})
     page = context.new_page()
