@@ -1,19 +1,22 @@
-"""Time the full book build and the nbval suite from a clean checkout.
+"""Time the full book build and the nbval suite in a clean checkout of a commit.
 
-Clones the repository's HEAD (committed files only) into a temporary directory and runs,
-inside the clone, the two commands of the Makefile's ``book`` and ``test`` targets:
+Runs, in a checkout that holds committed files only, the two commands of the Makefile's
+``book`` and ``test`` targets:
 
 * ``jupyter-book build . -W --keep-going -n`` (executes every notebook of the book);
 * ``python -m pytest tests chapters [book] --ignore=tests/browser --nbval
   --nbval-current-env -p no:cacheprovider [--nbval-sanitize-with ...]``.
 
-No packages are downloaded: the executables of an existing virtual environment are used
-(by default the ``.venv`` of the repository this script lives in; ``--venv`` to change
-it). ``make`` itself is not called, because in a fresh clone its ``venv`` target would see
+``run_all.py`` calls :func:`run` inside the clean clone it makes for all the studies; on
+its own, the script clones the repository's HEAD into a temporary directory first.
+
+No packages are downloaded: the executables of the running virtual environment are used.
+``make`` itself is not called, because in a fresh clone its ``venv`` target would see
 every file as newer than the environment's stamp and reinstall the requirements. The
-clone's own ``tsfuzzy`` is put first on ``PYTHONPATH``, so that the notebooks import the
-package as committed and not the editable install of the working tree; the script checks
-which one is imported.
+checkout's own ``tsfuzzy`` is put first on ``PYTHONPATH``, so that the notebooks import
+the package as committed and not an editable install elsewhere; the script checks which
+one is imported. The record names no path of the machine: the warnings it quotes are
+given relative to the checkout.
 
 Run:  .venv/bin/python benchmarks/book_build.py [--keep]
 """
@@ -25,18 +28,22 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+# Sphinx's warnings ("file:line: WARNING: ..."), not the kernels' log lines
+_WARNING = re.compile(r"WARNING:|ERROR:")
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 
 def _run(cmd: list[str], cwd: Path, env: dict, log: Path) -> tuple[float, int]:
     t0 = time.perf_counter()
     with log.open("w") as f:
         proc = subprocess.run(cmd, cwd=cwd, env=env, stdout=f, stderr=subprocess.STDOUT,
-                              check=False)
+                              stdin=subprocess.DEVNULL, check=False)
     return time.perf_counter() - t0, proc.returncode
 
 
@@ -46,68 +53,95 @@ def _test_paths(makefile: str) -> list[str]:
     return m.group(1).split() if m else ["tests", "chapters"]
 
 
-def run(venv: Path = REPO / ".venv", keep: bool = False) -> dict:
-    venv = Path(venv).resolve()
-    tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-clean-"))
+def clone(commit: str = "HEAD", into: Path | None = None) -> tuple[Path, str]:
+    """Clone this repository at ``commit`` (committed files only); the clone and its commit."""
+    into = Path(tempfile.mkdtemp(prefix="tsfuzzy-clean-")) if into is None else into
+    target = into / "repo"
+    sha = subprocess.run(["git", "rev-parse", commit], cwd=REPO, check=True,
+                         capture_output=True, text=True).stdout.strip()
+    subprocess.run(["git", "clone", "--quiet", "--no-checkout", str(REPO), str(target)],
+                   check=True)
+    subprocess.run(["git", "checkout", "--quiet", "--detach", sha], cwd=target, check=True)
+    return target, sha
+
+
+def environment(checkout: Path) -> dict:
+    """The environment of the commands: this venv first on PATH, the checkout's tsfuzzy."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(checkout) + os.pathsep + env.get("PYTHONPATH", "")
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env["PATH"]
+    return env
+
+
+def run(checkout: Path | None = None, keep: bool = False) -> dict:
+    """Build the book and run the tests in ``checkout`` (a fresh clone of HEAD if None)."""
+    tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-book-"))
     try:
-        clone = tmp / "repo"
-        subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=clone, check=True,
+        if checkout is None:
+            checkout, _ = clone("HEAD", tmp)
+        checkout = Path(checkout).resolve()
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=checkout, check=True,
                                 capture_output=True, text=True).stdout.strip()
-        env = dict(os.environ)
-        env["PYTHONPATH"] = str(clone) + os.pathsep + env.get("PYTHONPATH", "")
-        env["PATH"] = str(venv / "bin") + os.pathsep + env["PATH"]
-        where = subprocess.run([str(venv / "bin/python"), "-c",
-                                "import tsfuzzy; print(tsfuzzy.__file__)"],
-                               cwd=clone / "chapters", env=env, check=True,
+        modified = subprocess.run(["git", "status", "--porcelain"], cwd=checkout,
+                                  check=True, capture_output=True, text=True).stdout.strip()
+        if modified:
+            raise RuntimeError(f"the checkout is not clean:\n{modified}")
+        env = environment(checkout)
+        bindir = Path(sys.executable).parent
+        where = subprocess.run([sys.executable, "-c", "import tsfuzzy; print(tsfuzzy.__file__)"],
+                               cwd=checkout / "chapters", env=env, check=True,
                                capture_output=True, text=True).stdout
-        imported_from_clone = Path(where.strip()).resolve().is_relative_to(clone.resolve())
-        if not imported_from_clone:
-            raise RuntimeError(f"the clone's tsfuzzy is not the one imported: {where}")
+        if not Path(where.strip()).resolve().is_relative_to(checkout):
+            raise RuntimeError("the checkout's tsfuzzy is not the one imported")
 
-        book_s, book_rc = _run([str(venv / "bin/jupyter-book"), "build", ".", "-W",
-                                "--keep-going", "-n"], clone, env, tmp / "book.log")
-        # Sphinx's warnings ("file:line: WARNING: ..."), not the kernels' log lines
-        warnings = sum("WARNING:" in line and "IPKernelApp" not in line for line in
-                       (tmp / "book.log").read_text(errors="replace").splitlines())
+        book_s, book_rc = _run([str(bindir / "jupyter-book"), "build", ".", "-W",
+                                "--keep-going", "-n"], checkout, env, tmp / "book.log")
+        lines = _ANSI.sub("", (tmp / "book.log").read_text(errors="replace")).splitlines()
+        warnings = [line.replace(str(checkout) + os.sep, "").replace(sys.prefix, "<venv>")
+                    .strip() for line in lines
+                    if _WARNING.search(line) and "IPKernelApp" not in line]
 
-        makefile = (clone / "Makefile").read_text()
-        paths = _test_paths(makefile)
-        cmd = [str(venv / "bin/python"), "-m", "pytest", *paths, "--ignore=tests/browser",
+        paths = _test_paths((checkout / "Makefile").read_text())
+        cmd = [sys.executable, "-m", "pytest", *paths, "--ignore=tests/browser",
                "--nbval", "--nbval-current-env", "-p", "no:cacheprovider", "-q"]
-        if (clone / "tests/nbval_sanitize.cfg").exists():
+        if (checkout / "tests/nbval_sanitize.cfg").exists():
             cmd += ["--nbval-sanitize-with", "tests/nbval_sanitize.cfg"]
-        test_s, test_rc = _run(cmd, clone, env, tmp / "test.log")
+        test_s, test_rc = _run(cmd, checkout, env, tmp / "test.log")
         tail = (tmp / "test.log").read_text(errors="replace").strip().splitlines()
-        summary = tail[-1] if tail else ""
-        notebooks = sorted(str(p.relative_to(clone)) for p in clone.glob("*/*.ipynb")
+        summary = _ANSI.sub("", tail[-1]).strip("= ") if tail else ""
+        failed = [line.split(" - ")[0].removeprefix("FAILED ") for line in tail
+                  if line.startswith("FAILED ")]
+        notebooks = sorted(str(p.relative_to(checkout)) for p in checkout.glob("*/*.ipynb")
                            if p.parts[-2] in paths)
+        if keep:
+            print(f"logs kept in {tmp}")
         return {"commit": commit, "book_build_s": book_s, "book_build_rc": book_rc,
-                "book_warnings": warnings, "test_s": test_s, "test_rc": test_rc,
-                "test_paths": paths, "test_summary": summary,
-                "notebooks_tested": notebooks, "venv": str(venv),
-                "logs": str(tmp) if keep else None}
+                "book_warnings": len(warnings), "warnings": warnings[:20],
+                "test_s": test_s, "test_rc": test_rc, "test_paths": paths,
+                "test_summary": summary, "tests_failed": failed[:50],
+                "notebooks_tested": notebooks}
     finally:
         if not keep:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
 def report(res: dict) -> None:
-    print(f"clean clone of HEAD {res['commit'][:10]}, environment {res['venv']}")
+    print(f"clean checkout of commit {res['commit'][:10]}")
     print(f"jupyter-book build -W --keep-going -n: {res['book_build_s']:7.1f} s "
           f"(exit {res['book_build_rc']}, {res['book_warnings']} Sphinx warnings)")
+    for line in res["warnings"]:
+        print("   ", line)
     print(f"pytest {' '.join(res['test_paths'])} --nbval:   {res['test_s']:7.1f} s "
           f"(exit {res['test_rc']}: {res['test_summary']})")
-    if res["logs"]:
-        print(f"logs kept in {res['logs']}")
+    for name in res["tests_failed"]:
+        print("    failed:", name)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--venv", type=Path, default=REPO / ".venv")
     parser.add_argument("--keep", action="store_true", help="keep the clone and the logs")
     args = parser.parse_args()
-    report(run(args.venv, args.keep))
+    report(run(keep=args.keep))
 
 
 if __name__ == "__main__":

@@ -1,30 +1,40 @@
-"""Run every benchmark and record the figures in ``benchmarks/results.json``.
+"""Run every benchmark study in a clean checkout of HEAD; record them in ``results.json``.
 
-Runs, in this order: ``sweep.py`` (wall time against Clarabel time of one design),
-``parallel_sweep.py`` (the stabilization grid serially and on two processes),
-``scaling.py`` (``design_global`` as r and n grow, and ``derivative_vertices`` up to
-r = 12) and ``book_build.py`` (the book build and the nbval suite from a clean checkout).
-Each prints its figures as it finishes. The JSON file also records the machine, the
-versions of Python, numpy, cvxpy and Clarabel, and the date; the book's "Benchmarks" page
-shows it.
+``make benchmarks`` (or ``.venv/bin/python benchmarks/run_all.py``) clones the
+repository's last commit into a temporary directory, so that only committed files take
+part, and runs there, with the running Python environment (nothing is downloaded) and
+the clone's own ``tsfuzzy`` first on ``PYTHONPATH``, each study of ``STUDIES`` in turn:
+``sweep.py`` (wall time against Clarabel time of one design), ``parallel_sweep.py`` (the
+stabilization grid serially and on two processes), ``scaling.py`` (``design_global`` as
+r and n grow, and ``derivative_vertices`` up to r = 12) and ``book_build.py`` (the
+``-W -n`` book build and the nbval suite, in that same clone). Each prints its figures as
+it finishes. Uncommitted changes of the working tree are not measured (the script says
+so when there are some).
+
+The record (layout in ``results.py``) holds the commit, the date, the machine, the
+versions of Python and of the main packages, the load average, and one record per
+study: when it started, how long it took, the load average before and after it, and its
+figures. It names no path of the machine. The book's Benchmarks page renders one section
+per study from it.
 
 These are measurements, not tests: they pass or fail nothing, and their figures depend on
 the machine and on what else runs on it.
 
 Run:  .venv/bin/python benchmarks/run_all.py [--skip-book] [--out FILE] [--only NAME ...]
 
-``--only`` reruns some of the benchmarks (say, after a run disturbed by other work on the
-machine) and replaces their figures in the existing file; every benchmark records when it
-started and the load average before and after it.
+``--only`` reruns some studies (say, after a run disturbed by other work on the machine)
+and replaces their records in the existing file; each record names its own commit.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime
+import importlib
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import time
@@ -35,30 +45,28 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import book_build
-import parallel_sweep
-import scaling
-import sweep
+import results as record
 
-NAMES = ("sweep", "parallel_sweep", "scaling", "book_build")
+# (name in results.json, script in benchmarks/): run in this order
+STUDIES = (("sweep", "sweep"),
+           ("parallel_sweep", "parallel_sweep"),
+           ("scaling", "scaling"),
+           ("book_build", "book_build"))
+NAMES = tuple(name for name, _ in STUDIES)
+PACKAGES = ("numpy", "scipy", "cvxpy", "clarabel", "jupyter-book", "nbval", "tsfuzzy")
 
 
-def package_state(folder: Path) -> str:
-    """Whether the imported tsfuzzy is the one committed at HEAD."""
-    listed = subprocess.run(["git", "ls-tree", "--name-only", "HEAD", "tsfuzzy/"],
-                            cwd=HERE.parent, capture_output=True, text=True,
-                            check=False).stdout.split()
-    here = sorted(p.name for p in folder.glob("*.py"))
-    if sorted(Path(f).name for f in listed if f.endswith(".py")) != here:
-        return "differs from HEAD (other modules)"
-    for name in here:
-        head = subprocess.run(["git", "show", f"HEAD:tsfuzzy/{name}"], cwd=HERE.parent,
-                              capture_output=True, check=False).stdout
-        if head != (folder / name).read_bytes():
-            return f"differs from HEAD ({name})"
-    return "as committed at HEAD"
+def _now() -> str:
+    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def _git(*args: str, cwd: Path = HERE.parent) -> str:
+    return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True,
+                          text=True).stdout.strip()
 
 
 def machine() -> dict:
+    """The run's record: commit, date, machine, versions (no path of the machine)."""
     def version(pkg: str) -> str:
         try:
             return metadata.version(pkg)
@@ -73,74 +81,91 @@ def machine() -> dict:
                 break
     except OSError:
         pass
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=HERE.parent,
-                            capture_output=True, text=True, check=False).stdout.strip()
-    dirty = bool(subprocess.run(["git", "status", "--porcelain"], cwd=HERE.parent,
-                                capture_output=True, text=True, check=False).stdout.strip())
+    return {"date": _now(), "commit": _git("rev-parse", "HEAD"),
+            "checkout": "clean clone of the commit", "platform": platform.platform(),
+            "cpu": cpu, "cpu_count": os.cpu_count(), "python": platform.python_version(),
+            "packages": {p: version(p) for p in PACKAGES},
+            "load_average_at_start": [round(x, 2) for x in os.getloadavg()]}
+
+
+def run_here(names: list[str], skip_book: bool, previous: Path | None, out: Path) -> None:
+    """Run the studies in this checkout, which must be clean; write the record to ``out``."""
+    repo = HERE.parent
+    if _git("status", "--porcelain", cwd=repo):
+        raise SystemExit("run_all --in-checkout needs a clean checkout")
     import tsfuzzy
 
-    return {
-        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "cpu": cpu,
-        "cpu_count": os.cpu_count(),
-        "python": platform.python_version(),
-        "packages": {p: version(p) for p in ("numpy", "scipy", "cvxpy", "clarabel",
-                                             "jupyter-book", "nbval", "tsfuzzy")},
-        "commit": commit,
-        "working_tree_modified": dirty,
-        "tsfuzzy_imported_from": str(Path(tsfuzzy.__file__).resolve().parent),
-        "tsfuzzy_state": package_state(Path(tsfuzzy.__file__).resolve().parent),
-        "load_average_at_start": list(os.getloadavg()),
-    }
+    if not Path(tsfuzzy.__file__).resolve().is_relative_to(repo):
+        raise SystemExit("the checkout's tsfuzzy is not the one imported")
+    run = machine()
+    if previous is not None:
+        results = record.validate(json.loads(previous.read_text()))
+        results["run"]["updated"] = f"{run['date']} ({', '.join(names)} rerun)"
+    else:
+        results = {"schema": record.SCHEMA, "run": run, "studies": {}}
+    start = time.perf_counter()
+    for name, script in STUDIES:
+        if name not in names or (skip_book and name == "book_build"):
+            continue
+        module = importlib.import_module(script)
+        print(f"=== {name}", flush=True)
+        head = {"script": f"benchmarks/{script}.py", "commit": run["commit"],
+                "started": _now(),
+                "load_average_before": [round(x, 2) for x in os.getloadavg()]}
+        t0 = time.perf_counter()
+        figures = module.run(repo) if module is book_build else module.run()
+        head["benchmark_s"] = time.perf_counter() - t0
+        head["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
+        results["studies"][name] = {**head, **figures}
+        module.report(results["studies"][name])
+        print(flush=True)
+    if previous is None:
+        results["run"]["total_s"] = time.perf_counter() - start
+        results["run"]["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
+    out.write_text(json.dumps(results, indent=1) + "\n")
+    record.validate(results)  # after writing: an invalid record is kept for inspection
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skip-book", action="store_true",
-                        help="leave out the clean-checkout book build and nbval suite")
+                        help="leave out the book build and the nbval suite")
     parser.add_argument("--out", type=Path, default=HERE / "results.json")
     parser.add_argument("--only", nargs="+", choices=NAMES, metavar="NAME",
-                        help=f"run only these ({', '.join(NAMES)}) and replace their figures "
+                        help=f"run only these ({', '.join(NAMES)}) and replace their records "
                              "in an existing results file")
+    parser.add_argument("--in-checkout", action="store_true",
+                        help="run in this checkout (used inside the clean clone)")
+    parser.add_argument("--previous", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    names = list(args.only or NAMES)
+    if args.in_checkout:
+        run_here(names, args.skip_book, args.previous, args.out.resolve())
+        return
 
-    steps = [("sweep", sweep.run, sweep.report),
-             ("parallel_sweep", parallel_sweep.run, parallel_sweep.report),
-             ("scaling", scaling.run, scaling.report),
-             ("book_build", book_build.run, book_build.report)]
-    if args.skip_book:
-        steps = steps[:-1]
-    if args.only:
-        results = json.loads(args.out.read_text())
-        now = machine()
-        for key in ("date", "load_average_at_start"):  # those of the full run
-            now.pop(key)
-        now["updated"] = datetime.datetime.now(datetime.UTC).strftime(
-            "%Y-%m-%d %H:%M UTC") + f" ({', '.join(args.only)} rerun)"
-        results["machine"].update(now)
-        steps = [step for step in steps if step[0] in args.only]
-    else:
-        results = {"machine": machine()}
+    if _git("status", "--porcelain", "--untracked-files=no"):
+        print("note: the working tree has uncommitted changes; they are not measured "
+              "(the studies run on a clean clone of HEAD)", flush=True)
     start = time.perf_counter()
-    for name, run, report in steps:
-        print(f"=== {name}", flush=True)
-        t0 = time.perf_counter()
-        started = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
-        load_before = list(os.getloadavg())
-        results[name] = run()
-        results[name]["benchmark_s"] = time.perf_counter() - t0
-        results[name]["started"] = started
-        results[name]["load_average_before"] = load_before
-        results[name]["load_average_after"] = list(os.getloadavg())
-        report(results[name])
-        print(flush=True)
-    if not args.only:
-        results["total_s"] = time.perf_counter() - start
-        results["machine"]["load_average_at_end"] = list(os.getloadavg())
-    args.out.write_text(json.dumps(results, indent=1) + "\n")
-    print(f"all benchmarks in {results['total_s']:.0f} s; figures written to {args.out}")
+    checkout, commit = book_build.clone("HEAD")
+    tmp = checkout.parent
+    print(f"clean clone of {commit[:10]}", flush=True)
+    cmd = [sys.executable, "benchmarks/run_all.py", "--in-checkout",
+           "--out", str(tmp / "results.json"), "--only", *names]
+    if args.skip_book:
+        cmd.append("--skip-book")
+    if args.only:
+        shutil.copy(args.out, tmp / "previous.json")
+        cmd += ["--previous", str(tmp / "previous.json")]
+    proc = subprocess.run(cmd, cwd=checkout, env=book_build.environment(checkout),
+                          stdin=subprocess.DEVNULL, check=False)
+    if proc.returncode:
+        raise SystemExit(f"the studies failed (exit {proc.returncode}); the clone is kept "
+                         f"in {tmp}")
+    shutil.copy(tmp / "results.json", args.out)
+    shutil.rmtree(tmp, ignore_errors=True)
+    print(f"all benchmarks in {time.perf_counter() - start:.0f} s; record written to "
+          f"{args.out}")
 
 
 if __name__ == "__main__":
