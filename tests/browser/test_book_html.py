@@ -8,6 +8,8 @@ Playwright, and checks, for each page:
 * no console error, except the exact messages listed in ``ACCEPTED_CONSOLE_ERRORS``;
 * every image is loaded (non-zero natural size);
 * every equation is typeset by MathJax (no raw ``\\(``, ``\\[`` or ``$$`` left in the text);
+* every display equation, number included, fits the width of its box in a 1280-pixel
+  window (no sideways scrolling to see its right end);
 * every internal link resolves to a file of the build, and its ``#anchor`` to an id;
 * every chapter page offers its ``.ipynb`` for download;
 
@@ -116,6 +118,23 @@ def test_page(page_path: str, server: str, browser) -> None:
             hasMathJax: !!window.MathJax,
         };
     }""")
+    # Every typeset display equation fits its box at this window width (1280 px): the
+    # width of the typeset math, plus that of the equation number floated beside it.
+    wide = page.evaluate("""() => Array.from(
+        document.querySelectorAll('mjx-container[display="true"]')).map(c => {
+            const box = c.closest('div.math') || c.parentElement;
+            const math = c.querySelector('mjx-math') || c;
+            const eqno = box.querySelector('.eqno');
+            const width = math.getBoundingClientRect().width
+                + (eqno ? eqno.getBoundingClientRect().width : 0);
+            let where = box.id, e = box;
+            while (!where && e) {  // else the section it is in
+                e = e.parentElement;
+                where = e && e.tagName === 'SECTION' ? e.id : '';
+            }
+            return {where: where || '?', width: Math.round(width), box: box.clientWidth};
+        }).filter(m => m.width > m.box + 1)""")
+    n_display = page.locator('mjx-container[display="true"]').count()
     text = page.evaluate("""() => {
         const main = document.querySelector('main') || document.body;
         const clone = main.cloneNode(true);
@@ -161,6 +180,8 @@ def test_page(page_path: str, server: str, browser) -> None:
     if math["total"]:
         assert math["hasMathJax"], f"{page_path} has math but MathJax did not load"
     assert not raw, f"{page_path}: raw TeX left in the text: {raw[:5]}"
+    assert not wide, (f"{page_path}: {len(wide)} of {n_display} display equations wider "
+                      f"than their box (break them with aligned/gathered): {wide}")
     assert not broken, f"{page_path}: broken internal links {broken}"
     if page_path.startswith("chapters/"):
         assert downloads, f"{page_path} offers no .ipynb download"
