@@ -28,10 +28,10 @@ book: venv
 
 # JupyterLab from .venv on the repository (file browser opened on chapters/); its
 # kernel is the venv's Python, where tsfuzzy is installed (editable). News, update checks
-# and the extension manager's PyPI listing are off: the server asks nothing of the network
-# (the environment is pinned). As root (CI, containers) it needs --allow-root. LAB_ROOT changes the folder
-# served and LAB_ARGS adds options (the browser test serves a copy of the notebooks,
-# with --no-browser, a port and a token).
+# and the extension manager's PyPI listing are off: the server asks nothing of the
+# network (the environment is pinned). As root (CI, containers) it needs --allow-root.
+# LAB_ROOT changes the folder served and LAB_ARGS adds options (the browser test serves
+# a copy of the notebooks, with --no-browser, a port and a token).
 LAB_ROOT ?= .
 LAB_ARGS ?=
 lab: venv
@@ -40,7 +40,8 @@ lab: venv
 		--LabApp.extension_manager=readonly $(if $(filter 0,$(shell id -u)),--allow-root) \
 		$(LAB_ARGS)
 
-# Code cells of the notebooks (chapters/, book/) formatted to 88 columns (chapters/ruff.toml, book/ruff.toml).
+# The notebooks' code cells (chapters/, book/) formatted to 88 columns
+# (chapters/ruff.toml, extended by book/ruff.toml).
 format: venv
 	$(VENV)/bin/ruff format chapters/*.ipynb book/*.ipynb
 
@@ -48,7 +49,8 @@ format: venv
 benchmarks: venv
 	$(VPY) benchmarks/run_all.py
 
-# The built book in headless Chromium (Debian's chromium; run `make book` first).
+# The built book in headless Chromium (Debian's chromium; run `make book` first), and
+# a reader's run of chapter 1 in JupyterLab (`make lab`, tests/browser/test_jupyterlab.py).
 # Installs chromium with apt-get when it is missing and we are root (as in CI).
 browser-test: venv
 	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -qq && \
