@@ -6,7 +6,7 @@ options and the ``.venv`` kernel), on 127.0.0.1 with a random token, serving a c
 autosaves). It drives JupyterLab in headless Chromium and checks:
 
 * the file browser lists every chapter notebook;
-* after Run > Run All Cells every code cell has run, in order ([1], [2], ...), with no
+* after Edit > Clear Outputs of All Cells and Run > Run All Cells every code cell has run, in order ([1], [2], ...), with no
   error and no stderr output that the committed notebook does not have;
 * the last code cell whose output nbval compares shows the committed output (the same
   text), and every later cell shows output of the same kinds as the committed one;
@@ -221,6 +221,16 @@ def test_a_reader_runs_chapter_1_in_jupyterlab(lab, browser):
             f"document.querySelectorAll('.jp-Notebook .jp-Cell').length >= {n_cells}",
             timeout=60_000)
         page.get_by_text("Python 3 (ipykernel) | Idle").wait_for(timeout=120_000)
+        # JupyterLab shows the stored outputs and prompts: clear them first, so that
+        # what is checked below is what the kernel computed
+        page.get_by_role("menuitem", name="Edit", exact=True).click()
+        page.get_by_role("menuitem", name="Clear Outputs of All Cells", exact=True).click()
+        page.wait_for_function("""() => {
+            const nb = document.querySelector('.jp-Notebook');
+            const ps = Array.from(nb.querySelectorAll('.jp-CodeCell .jp-InputPrompt'));
+            return !nb.querySelector('.jp-OutputArea-output')
+                && ps.every(p => !/\\d/.test(p.textContent));
+        }""", timeout=30_000)
         page.get_by_role("menuitem", name="Run", exact=True).click()
         page.get_by_role("menuitem", name="Run All Cells", exact=True).click()
         # done: every code cell numbered ([*] while queued or running), the kernel idle
