@@ -118,6 +118,7 @@ def lab(tmp_path: Path):
             pass
         return known
 
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))  # no proxy
     try:
         deadline = time.monotonic() + START_TIMEOUT_S
         while True:
@@ -127,7 +128,7 @@ def lab(tmp_path: Path):
             try:
                 req = urllib.request.Request(f"{base}/api/status",
                                              headers={"Authorization": f"token {token}"})
-                with urllib.request.urlopen(req, timeout=5) as r:
+                with opener.open(req, timeout=5) as r:
                     if r.status == 200:
                         break
             except OSError:
