@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 NBVAL_SANITIZE_CFG := tests/nbval_sanitize.cfg
 NBVAL_SANITIZE := $(if $(wildcard $(NBVAL_SANITIZE_CFG)),--nbval-sanitize-with $(NBVAL_SANITIZE_CFG))
 
-.PHONY: venv test book browser-test clean
+.PHONY: venv test book lab browser-test format benchmarks clean
 
 venv: $(STAMP)
 
@@ -26,7 +26,31 @@ book: venv
 	rm -rf _build/html _build/.doctrees
 	$(VENV)/bin/jupyter-book build . -W --keep-going -n
 
-# The built book in headless Chromium (Debian's chromium; run `make book` first).
+# JupyterLab from .venv on the repository (file browser opened on chapters/); its
+# kernel is the venv's Python, where tsfuzzy is installed (editable). News, update checks
+# and the extension manager's PyPI listing are off: the server asks nothing of the
+# network (the environment is pinned). As root (CI, containers) it needs --allow-root.
+# LAB_ROOT changes the folder served and LAB_ARGS adds options (the browser test serves
+# a copy of the notebooks, with --no-browser, a port and a token).
+LAB_ROOT ?= .
+LAB_ARGS ?=
+lab: venv
+	$(VENV)/bin/jupyter lab --ServerApp.root_dir=$(LAB_ROOT) --LabApp.default_url=/lab/tree/chapters \
+		--LabApp.news_url=None --LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate \
+		--LabApp.extension_manager=readonly $(if $(filter 0,$(shell id -u)),--allow-root) \
+		$(LAB_ARGS)
+
+# The notebooks' code cells (chapters/, book/) formatted to 88 columns
+# (chapters/ruff.toml, extended by book/ruff.toml).
+format: venv
+	$(VENV)/bin/ruff format chapters/*.ipynb book/*.ipynb
+
+# Every benchmark, recorded in benchmarks/results.json from a clean checkout of HEAD.
+benchmarks: venv
+	$(VPY) benchmarks/run_all.py
+
+# The built book in headless Chromium (Debian's chromium; run `make book` first), and
+# a reader's run of chapter 1 in JupyterLab (`make lab`, tests/browser/test_jupyterlab.py).
 # Installs chromium with apt-get when it is missing and we are root (as in CI).
 browser-test: venv
 	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -qq && \

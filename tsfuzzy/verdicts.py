@@ -14,15 +14,15 @@ import numpy as np
 __all__ = ["DIFFERENCE", "NOT_CHECKED", "NOT_REPRODUCED", "REPRODUCED", "VERDICTS",
            "verdict"]
 
-#: The claim holds and the numbers agree with the paper's.
+#: The claim holds as the paper states it.
 REPRODUCED = "reproduced"
-#: The claim holds, with a difference the book states.
+#: The claim holds with a difference that the book states.
 DIFFERENCE = "reproduced with a difference"
-#: The claim does not hold on the evidence.
+#: The evidence contradicts the claim.
 NOT_REPRODUCED = "not reproduced"
-#: The claim could not be checked.
+#: The book does not check the claim.
 NOT_CHECKED = "not checked"
-#: The four words, in this order.
+#: The four verdict words, in this order.
 VERDICTS = (REPRODUCED, DIFFERENCE, NOT_REPRODUCED, NOT_CHECKED)
 
 

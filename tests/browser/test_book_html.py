@@ -8,6 +8,8 @@ Playwright, and checks, for each page:
 * no console error, except the exact messages listed in ``ACCEPTED_CONSOLE_ERRORS``;
 * every image is loaded (non-zero natural size);
 * every equation is typeset by MathJax (no raw ``\\(``, ``\\[`` or ``$$`` left in the text);
+* every display equation, number included, fits the width of its box in a 1280-pixel
+  window (no sideways scrolling to see its right end);
 * every internal link resolves to a file of the build, and its ``#anchor`` to an id;
 * every chapter page offers its ``.ipynb`` for download;
 
@@ -20,18 +22,17 @@ import functools
 import http.server
 import os
 import re
-import shutil
 import threading
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
+from _browsing import offline
 
 ROOT = Path(__file__).resolve().parents[2]
 # BOOK_HTML points the test at a build elsewhere (e.g. jupyter-book --path-output DIR).
 HTML = Path(os.environ.get("BOOK_HTML", ROOT / "_build" / "html"))
 SHOTS = HTML.parent / "screenshots"
-CHROMIUM = os.environ.get("CHROMIUM", shutil.which("chromium") or "/usr/bin/chromium")
 
 # Messages that a bare Jupyter Book 1 page logs in Chromium, accepted by exact text:
 # sphinx-book-theme logs this when the browser has no stored theme mode yet (every
@@ -70,22 +71,6 @@ def server():
     httpd.server_close()
 
 
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    if not Path(CHROMIUM).exists():
-        pytest.fail(f"Chromium not found at {CHROMIUM}: install Debian's chromium "
-                    "(.ci/run does) or set CHROMIUM=/path/to/chromium")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update",
-            "--disable-sync"])
-        yield b
-        b.close()
-
-
 @functools.cache
 def _ids(path: Path) -> frozenset[str]:
     text = path.read_text(encoding="utf-8", errors="replace")
@@ -101,19 +86,10 @@ def test_the_book_was_built():
 def test_page(page_path: str, server: str, browser) -> None:
     context = browser.new_context(viewport={"width": 1280, "height": 900})
     page = context.new_page()
-    external: list[str] = []
+    external = offline(page)
     console_errors: list[str] = []
     failed: list[str] = []
 
-    def route(r):
-        host = urlsplit(r.request.url).hostname
-        if r.request.url.startswith(("data:", "blob:")) or host == "127.0.0.1":
-            r.continue_()
-        else:
-            external.append(r.request.url)
-            r.abort()
-
-    page.route("**/*", route)
     page.on("console", lambda m: console_errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: console_errors.append(f"uncaught: {e}"))
     page.on("requestfailed", lambda r: failed.append(r.url))
@@ -142,6 +118,23 @@ def test_page(page_path: str, server: str, browser) -> None:
             hasMathJax: !!window.MathJax,
         };
     }""")
+    # Every typeset display equation fits its box at this window width (1280 px): the
+    # width of the typeset math, plus that of the equation number floated beside it.
+    wide = page.evaluate("""() => Array.from(
+        document.querySelectorAll('mjx-container[display="true"]')).map(c => {
+            const box = c.closest('div.math') || c.parentElement;
+            const math = c.querySelector('mjx-math') || c;
+            const eqno = box.querySelector('.eqno');
+            const width = math.getBoundingClientRect().width
+                + (eqno ? eqno.getBoundingClientRect().width : 0);
+            let where = box.id, e = box;
+            while (!where && e) {  // else the section it is in
+                e = e.parentElement;
+                where = e && e.tagName === 'SECTION' ? e.id : '';
+            }
+            return {where: where || '?', width: Math.round(width), box: box.clientWidth};
+        }).filter(m => m.width > m.box + 1)""")
+    n_display = page.locator('mjx-container[display="true"]').count()
     text = page.evaluate("""() => {
         const main = document.querySelector('main') || document.body;
         const clone = main.cloneNode(true);
@@ -187,6 +180,8 @@ def test_page(page_path: str, server: str, browser) -> None:
     if math["total"]:
         assert math["hasMathJax"], f"{page_path} has math but MathJax did not load"
     assert not raw, f"{page_path}: raw TeX left in the text: {raw[:5]}"
+    assert not wide, (f"{page_path}: {len(wide)} of {n_display} display equations wider "
+                      f"than their box (break them with aligned/gathered): {wide}")
     assert not broken, f"{page_path}: broken internal links {broken}"
     if page_path.startswith("chapters/"):
         assert downloads, f"{page_path} offers no .ipynb download"
