@@ -116,8 +116,8 @@ def load(path: Path | str | None = None) -> dict:
 
     Examples
     --------
-    >>> sorted(load()["studies"])[:2]
-    ['book_build', 'parallel_sweep']
+    >>> {"sweep", "scaling", "book_build"} <= set(load()["studies"])
+    True
     """
     path = find() if path is None else Path(path)
     return validate(json.loads(path.read_text(encoding="utf-8")))
