@@ -86,4 +86,4 @@ sphinx:
     # References into scipy/numpy/cvxpy cannot resolve offline (no intersphinx inventory).
     nitpick_ignore_regex:
       - ["py:class", '(?!tsfuzzy\.).*']
-      - ["py:(func|meth|obj|mod|data)", '(scipy|numpy|cvxpy|matplotlib|concurrent)(\..*)?']
+      - ["py:(func|meth|obj|mod|data|exc)", '(scipy|numpy|cvxpy|matplotlib|concurrent)(\..*)?']

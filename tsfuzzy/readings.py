@@ -8,7 +8,7 @@ proof's ``1 - mu^2`` in the X blocks (the options ``q_form`` and ``x_corner`` of
 :func:`tsfuzzy.design_local`). For each reading, :func:`diagnose` re-solves Theorem 3
 with it (:func:`tsfuzzy.design_local`), compares the re-solved matrices with the printed
 ones, and checks the printed ones against the reading's blocks in their ``R``-free form
-(:func:`tsfuzzy.local.gain_form_margins`). Two helpers check what the ``R``-free blocks
+(:func:`tsfuzzy.certificates.gain_form_margins`). Two helpers check what the ``R``-free blocks
 cannot: :func:`decrease_margin`, the Lyapunov decrease that eq. theo_suff implies for
 every ``R``, and :func:`common_ellipse`, the largest ellipse ``x'H^{-1}x <= 1`` that
 eq. lyapQF allows with the printed ``P`` (``H <= P_i^{-1}``; the paper prints no ``H``).
@@ -75,9 +75,9 @@ class Reading:
     xbar : (n,) ndarray
         The box of eq. hyper_rect.
     q_form : str
-        One of :data:`tsfuzzy.local.Q_FORMS`.
+        One of :data:`tsfuzzy.lmis.Q_FORMS`.
     x_corner : str
-        One of :data:`tsfuzzy.local.X_CORNERS`.
+        One of :data:`tsfuzzy.lmis.X_CORNERS`.
 
     Examples
     --------
@@ -329,7 +329,7 @@ def rounding_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
 
     Every entry of ``K``, ``L`` and ``P`` is moved by a uniform draw in
     ``[-half_unit, half_unit]`` (``P`` symmetrised afterwards), ``n`` times, and the
-    blocks of :func:`tsfuzzy.local.gain_form_margins` are evaluated each time. A block
+    blocks of :func:`tsfuzzy.certificates.gain_form_margins` are evaluated each time. A block
     whose value stays above zero in every draw is violated robustly: no rounding of the
     printed digits explains it (as far as the draws go).
 

@@ -174,7 +174,7 @@ class Design:
 
 @dataclass(frozen=True)
 class DecreaseCheck:
-    """Outcome of :func:`check_decrease`.
+    """Outcome of :func:`tsfuzzy.certificates.check_decrease`.
 
     Attributes
     ----------
@@ -209,9 +209,9 @@ class DecreaseCheck:
 
 @dataclass(frozen=True, eq=False)
 class LocalDesign(Design):
-    """Result of :func:`design_local`: a :class:`tsfuzzy.designs.Design` with Theorem 3's extras.
+    """Result of :func:`tsfuzzy.local.design_local`: a :class:`tsfuzzy.results.Design` with Theorem 3's extras.
 
-    The fields of :class:`tsfuzzy.designs.Design` keep their meaning, except that ``objective``
+    The fields of :class:`tsfuzzy.results.Design` keep their meaning, except that ``objective``
     is ``log det H`` and ``margin`` is the largest eigenvalue over the strict family
     eq-theo-suff (``block_margins`` holds every block of every family).
 
@@ -268,7 +268,7 @@ class LocalDesign(Design):
 
 @dataclass(frozen=True)
 class AuditResult:
-    """Outcome of :func:`audit`.
+    """Outcome of :func:`tsfuzzy.certificates.audit`.
 
     Attributes
     ----------

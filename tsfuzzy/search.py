@@ -139,7 +139,7 @@ class DoaSearch:
         Its polygon area at ``final_resolution``.
     design : LocalDesign
         The design at ``best``.
-    audit : tsfuzzy.doa.AuditResult
+    audit : tsfuzzy.results.AuditResult
         :func:`tsfuzzy.certificates.audit` of ``design``.
     certified : bool
         ``design.feasible and audit.ok``.
