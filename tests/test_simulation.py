@@ -134,3 +134,11 @@ def test_bad_arguments(design_l):
         sim.solve_hdot(MODEL, sim.Gains(np.zeros((2, 2)), np.zeros((2, 1, 2))), [0.1, 0.2])
     with pytest.raises(ValueError, match="x must have shape"):
         sim.solve_hdot(MODEL, design_l, [0.1])
+
+
+def test_leaving_the_box_before_the_first_output_time(design_l):
+    # scipy returns y = [] when the terminal event comes before every t_eval point
+    res = sim.simulate(MODEL, design_l, [-1.0, 2.0], (0.0, 3.0), t_eval=[1.0, 2.0, 3.0],
+                       box=EX.xbar)
+    assert res.left_box and res.x.shape == (1, 2) and res.t.shape == (1,)
+    assert np.max(np.abs(res.x[0]) / EX.xbar) == pytest.approx(1.0, abs=1e-6)

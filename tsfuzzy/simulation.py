@@ -420,7 +420,8 @@ def simulate(model: TSModel, design: Any, x0: ArrayLike,
     opts.update(solve_ivp_kwargs)
     f = closed_loop(model, Gains(K, L))
     sol = solve_ivp(f, tuple(t_span), x0, t_eval=t_eval, events=events, **opts)
-    X = sol.y.T
+    # no t_eval point before an early stop: scipy returns an empty list for y
+    X = np.asarray(sol.y, dtype=float).reshape(model.n, -1).T
     left = bool(events is not None and sol.status == 1)
     if left and sol.t_events[0].size:
         # keep the exit point so the trajectory ends on the box's edge
