@@ -37,8 +37,9 @@ def formulation(method: str, model: tsf.TSModel, alpha: float = 0.1,
         params += ("phi",)
     else:
         v = derivative_vertices(-np.full(model.r, phi), np.full(model.r, phi))
-        data["vertices"] = v
-        structure = (v.shape, v.tobytes())
+        data.update(vertices=v, weights=tsf.lmis.vertex_products(data["B"], data["aB"], v))
+        params += ("weights",)
+        structure = (v.shape, (v != 0).tobytes())
     return _backend.Formulation(spec, model.r, model.n, model.m, data, params, structure,
                                 svec=True)
 
@@ -108,8 +109,10 @@ def test_cache_is_bounded_and_keyed_by_structure(monkeypatch):
     monkeypatch.setattr(_backend, "CACHE_SIZE", 3)
     _backend.clear_cache()
     fam = tsf.examples.stabilization_example
-    for phi in (0.5, 1.0, 1.5, 2.0, 2.5):  # asymmetric bounds: five vertex sets
-        tsf.design_global(fam(0.0, 1.0), 0.04, lower=[-phi, -1.0], upper=[1.0, phi])
+    for kw in ({"phi": 1.0}, {"phi": 0.0}, {"lower": [-1.0, 0.0], "upper": [0.0, 1.0]},
+               {"phi": 1.0, "derivative_gain": False}, {"phi": 0.0, "derivative_gain": False}):
+        # five structures (methods, or patterns of zeros of the vertices)
+        tsf.design_global(fam(0.0, 1.0), 0.04, **kw)
     info = _backend.cache_info()
     assert info.size == 3 and info.misses == 5 and info.hits == 0
     for b in (1.0, 1.1, 1.2):  # same structure, new data: one compilation
@@ -161,3 +164,40 @@ def test_solver_name():
         _backend.solver_name("NOPE")
     with pytest.raises(TypeError, match="solver"):
         _backend.solver_name(3)
+
+
+@pytest.mark.parametrize("method", ["global", "global-noL"])
+def test_phi_sweep_reuses_one_compiled_problem_with_fresh_answers(method):
+    """A sweep over phi (and over lower/upper) is re-solved through one compiled
+    problem, and each answer is that of a problem compiled afresh for its bounds."""
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    noL = method == "global-noL"
+    sweep = [{"phi": phi} for phi in (0.05, 0.5, 1.0, 2.0, 4.0, 8.0)]
+    sweep += [{"lower": [-0.3, -1.5], "upper": [1.5, 0.3]},
+              {"lower": [-2.0, -0.1], "upper": [0.1, 2.0]}]
+    _backend.clear_cache()
+    reused = [tsf.design_global(model, 0.04, derivative_gain=not noL, **kw) for kw in sweep]
+    info = _backend.cache_info()
+    assert info.misses == 1 and info.hits == len(sweep) - 1  # one pattern of zeros
+    feasible = set()
+    for kw, d in zip(sweep, reused):
+        _backend.clear_cache()
+        fresh = tsf.design_global(model, 0.04, derivative_gain=not noL, **kw)
+        assert _backend.cache_info().misses == 1
+        assert d.feasible == fresh.feasible
+        feasible.add(d.feasible)
+        assert d.margin == pytest.approx(fresh.margin, abs=1e-7)
+        assert d.objective == pytest.approx(fresh.objective, abs=1e-7)
+        for label, v in fresh.block_margins.items():
+            assert d.block_margins[label] == pytest.approx(v, abs=1e-6)
+    assert feasible == {True, False}  # the sweep crosses the frontier
+
+
+def test_vertex_pattern_is_structure():
+    """Polytopes with a different zero pattern get their own compiled problem."""
+    model = tsf.examples.stabilization_example(0.0, 1.0)
+    _backend.clear_cache()
+    tsf.design_global(model, 0.04, 1.0)
+    tsf.design_global(model, 0.04, lower=[-1.0, 0.0], upper=[0.0, 1.0])  # v = 0 possible
+    tsf.design_global(model, 0.04, 0.0)  # one vertex, at 0
+    assert _backend.cache_info().misses == 3

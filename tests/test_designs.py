@@ -390,10 +390,11 @@ def test_problem_cache_info_counts_compilations_and_reuses():
     assert tsf.problem_cache_info()[:3] == (0, 0, 0)
     tsf.design_global(p1, ALPHA, PHI)
     tsf.design_global(p2, ALPHA, PHI)  # same structure
-    tsf.design_global(p2, ALPHA, 0.5)  # other derivative vertices: another structure
+    tsf.design_global(p2, ALPHA, 0.5)  # other vertex values, same zeros: same structure
+    tsf.design_global(p2, ALPHA, 0.0)  # a vertex at 0: another structure
     tsf.design_quadratic(p1)
     info = tsf.problem_cache_info()
-    assert (info.hits, info.misses, info.size) == (1, 3, 3)
+    assert (info.hits, info.misses, info.size) == (2, 3, 3)
     tsf.clear_problem_cache()
     assert tsf.problem_cache_info()[:3] == (0, 0, 0)
 

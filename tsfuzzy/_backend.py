@@ -138,7 +138,7 @@ class _Compiled:
         self.lock = threading.Lock()
         self.form = form
         self.specs = form.method.variables(form.r, form.n, form.m)
-        self.params: dict[int, tuple[str, int | None]] = {}
+        self.params: dict[int, tuple] = {}  # parameter id -> its path in the data
         data = {k: self._parameter(k, v) if k in form.parameters else v
                 for k, v in form.data.items()}
         self.leaves: list[cp.Variable] = []
@@ -156,15 +156,17 @@ class _Compiled:
         self.fast: _FastPath | None = None
         self.fast_error = ""
 
-    def _parameter(self, name: str, value: Any) -> Any:
-        def make(v: Any, idx: int | None) -> cp.Parameter:
-            arr = np.asarray(v, dtype=float)
-            p = cp.Parameter(arr.shape, nonneg=bool(name in ("alpha", "phi")))
-            self.params[p.id] = (name, idx)
-            return p
+    def _parameter(self, name: str, value: Any, path: tuple = ()) -> Any:
+        """Parameters shaped like ``value``: an array, a list or a dict of those."""
+        path = path or (name,)
+        if isinstance(value, dict):
+            return {k: self._parameter(name, v, path + (k,)) for k, v in value.items()}
         if isinstance(value, list):
-            return [make(v, i) for i, v in enumerate(value)]
-        return make(value, None)
+            return [self._parameter(name, v, path + (i,)) for i, v in enumerate(value)]
+        arr = np.asarray(value, dtype=float)
+        p = cp.Parameter(arr.shape, nonneg=bool(name in ("alpha", "phi")))
+        self.params[p.id] = path
+        return p
 
     def _variable(self, spec: VariableSpec) -> Any:
         rows, cols = spec.shape
@@ -199,8 +201,10 @@ class _Compiled:
     def parameter_values(self, data: dict) -> dict[int, np.ndarray]:
         """Map parameter ids to their values in ``data``."""
         out = {}
-        for pid, (name, idx) in self.params.items():
-            v = data[name] if idx is None else data[name][idx]
+        for pid, path in self.params.items():
+            v = data
+            for step in path:
+                v = v[step]
             out[pid] = np.asarray(v, dtype=float)
         return out
 

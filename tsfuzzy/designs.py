@@ -15,9 +15,11 @@ whose optimum measures how feasible it is,
 
 ``solver=`` picks any conic solver installed for cvxpy (Clarabel by default, SCS for a
 second opinion); the acceptance rule is the same for all. Problems with the same
-structure (method, r, n, m, polytope vertices, solver form) are compiled once and
-re-solved with new model data through ``cvxpy.Parameter`` (DPP); ``alpha`` and the
-null-sum bounds ``phi`` are parameters too.
+structure (method, r, n, m, number of polytope vertices and which of their coordinates
+are zero, solver form) are compiled once and re-solved with new model data through
+``cvxpy.Parameter`` (DPP); ``alpha``, the null-sum bounds ``phi`` and the vertex values
+(through :func:`tsfuzzy.lmis.vertex_products`) are parameters too, so a sweep over
+``phi`` or ``lower``/``upper`` compiles once.
 
 :func:`tsfuzzy.certificates.check_decrease` (importable from here too) is a second,
 sampling-based certificate that uses only the recovered ``K``, ``L`` and ``P``.
@@ -33,6 +35,7 @@ from numpy.typing import ArrayLike
 
 from . import _backend, _validation
 from . import methods as _methods
+from .lmis import vertex_products
 from .models import TSModel
 from .polytope import derivative_vertices
 from .results import MARGIN_TOL, DecreaseCheck, Design
@@ -299,9 +302,13 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
         lo = _validation.bound_vector("lower", _validation.real_array("lower", lower), r)
         up = _validation.bound_vector("upper", _validation.real_array("upper", upper), r)
     vertices = derivative_vertices(lo, up)
-    data = dict(_backend.model_data(model, alpha), vertices=vertices)
+    data = _backend.model_data(model, alpha)
+    # the vertex values are parameters too: only their zero pattern is structure, so a
+    # sweep over phi (or lower/upper) re-solves one compiled problem
+    data.update(vertices=vertices, weights=vertex_products(data["B"], data["aB"], vertices))
     return _solve("global" if derivative_gain else "global-noL", model, data,
-                  ("A", "B", "aA", "aB", "alpha"), (vertices.shape, vertices.tobytes()),
+                  ("A", "B", "aA", "aB", "alpha", "weights"),
+                  (vertices.shape, (vertices != 0).tobytes()),
                   solver, solver_options, margin_tol, start, alpha, vertices)
 
 

@@ -13,6 +13,7 @@ exactly the inequalities that were posed. Each block ``G`` is required to satisf
   Mozelli et al. (2009), ``P(hdot) <= sum_k phi_k (P_k + Y)``.
 * :func:`global_blocks` -- the paper's Theorem 2 (eq-theo-suff) over the vertices of
   the exact derivative polytope, with or without the derivative gain ``L(hdot)``.
+  :func:`vertex_products` gives its vertex values as data (for compiled sweeps).
 * :func:`local_blocks` -- the other families of Theorem 3 (chapter 5: eq-omega1,
   eq-qii / eq-qij, eq-xiuq, eq-lyapqf).
 
@@ -44,6 +45,7 @@ __all__ = [
     "quadratic_blocks",
     "quadratic_variables",
     "theorem1_matrix",
+    "vertex_products",
     "xi_matrix",
 ]
 
@@ -303,8 +305,61 @@ def _bu_dot(Bi: Any, aBi: Any, U: Sequence | None, v: np.ndarray) -> tuple | Non
     return (sum(t[0] for t in terms), sum(t[1] for t in terms))
 
 
+def vertex_products(B: Sequence, aB: Sequence, vertices: np.ndarray) -> dict[str, list]:
+    """The vertex values of Theorem 2's blocks as data: ``v^l``, ``v^l_k B_i``, ``v^l_k alpha B_i``.
+
+    Given to :func:`global_blocks` as ``weights=``, these make every vertex value enter
+    the blocks through data that can be a ``cvxpy.Parameter`` (a product of two
+    parameters with a variable would not be DPP), so one compiled problem serves every
+    polytope with the same zero pattern (a sweep over ``phi`` or ``lower``/``upper``).
+
+    Parameters
+    ----------
+    B, aB : sequences of r (n, m) matrices
+        The input matrices ``B_i`` and ``alpha B_i``.
+    vertices : (p, r) ndarray
+        Vertices of the derivative polytope.
+
+    Returns
+    -------
+    dict
+        ``"v"``: the p rows of ``vertices``; ``"vB"`` and ``"vaB"``: ``p r r`` matrices
+        (n, m), ``v^l_k B_i`` and ``v^l_k alpha B_i`` at position ``(l r + i) r + k``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> B = [np.ones((2, 1)), 2 * np.ones((2, 1))]
+    >>> w = tsf.lmis.vertex_products(B, [0.1 * b for b in B], np.array([[-1.0, 1.0]]))
+    >>> len(w["v"]), len(w["vB"]), w["vB"][3].ravel()  # v_1 B_1 of vertex 0
+    (1, 4, array([2., 2.]))
+    """
+    V = np.asarray(vertices, dtype=float)
+    r = len(B)
+    vB = [V[ell, k] * np.asarray(B[i], dtype=float)
+          for ell in range(len(V)) for i in range(r) for k in range(r)]
+    vaB = [V[ell, k] * np.asarray(aB[i], dtype=float)
+           for ell in range(len(V)) for i in range(r) for k in range(r)]
+    return {"v": list(V), "vB": vB, "vaB": vaB}
+
+
+def _bu_dot_weights(weights: dict, U: Sequence | None, v: np.ndarray, ell: int, i: int,
+                    r: int) -> tuple | None:
+    """:func:`_bu_dot` with the products ``v_k B_i`` taken from :func:`vertex_products`."""
+    if U is None:
+        return None
+    ks = [k for k in range(r) if v[k] != 0.0]
+    if not ks:
+        return None
+    at = [(ell * r + i) * r + k for k in ks]
+    return (sum(weights["vB"][a] @ U[k] for a, k in zip(at, ks)),
+            sum(weights["vaB"][a] @ U[k] for a, k in zip(at, ks)))
+
+
 def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
-                  alpha: Any, vertices: np.ndarray, bmat: Callable) -> list[Block]:
+                  alpha: Any, vertices: np.ndarray, bmat: Callable,
+                  weights: dict | None = None) -> list[Block]:
     """Blocks of the paper's Theorem 2 (eq-theo-suff).
 
     ``T_i > 0``; ``M_{i,i,l} < 0``; ``M_{i,j,l} + M_{j,i,l} < 0`` for ``i < j`` and every
@@ -327,6 +382,10 @@ def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
         Vertices of the derivative polytope.
     bmat : callable
         ``cvxpy.bmat`` or ``numpy.block``.
+    weights : dict, optional
+        :func:`vertex_products` of ``vertices`` (numbers or cvxpy parameters): the vertex
+        values are then taken from it, and ``vertices`` gives only which are zero. The
+        blocks are the same (up to round-off).
 
     Returns
     -------
@@ -353,11 +412,15 @@ def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
     r = len(A)
     blocks: list[Block] = [(_lab("T", (i,), f"T[{i}]>0"), -T[i]) for i in range(r)]
     for ell, v in enumerate(np.asarray(vertices, dtype=float)):
-        T_dot = sum(float(v[k]) * T[k] for k in range(r) if v[k] != 0.0)
+        if weights is None:
+            T_dot = sum(float(v[k]) * T[k] for k in range(r) if v[k] != 0.0)
+            BU = [_bu_dot(B[i], aB[i], U, v) for i in range(r)]
+        else:
+            T_dot = sum(weights["v"][ell][k] * T[k] for k in range(r) if v[k] != 0.0)
+            BU = [_bu_dot_weights(weights, U, v, ell, i, r) for i in range(r)]
         if isinstance(T_dot, int):  # all-zero vertex
             T_dot = 0 * T[0]
 
-        BU = [_bu_dot(B[i], aB[i], U, v) for i in range(r)]
         for i in range(r):
             blocks.append((_lab("M", (i, i, ell), f"M[{i},{i},v{ell}]"),
                            _flf_pair(V, A, B, aA, aB, alpha, i, i, T_dot, BU[i], bmat)))

@@ -116,7 +116,8 @@ class Method:
         ``blocks(V, data, bmat) -> dict of family to list of (BlockLabel, matrix)``;
         ``data`` holds ``"A"``, ``"B"``, ``"aA"``, ``"aB"`` (lists of r matrices; ``aA`` is
         ``alpha A_i``) and whatever the condition needs of ``"alpha"``, ``"phi"``,
-        ``"vertices"``, ``"mu"``, ``"xbar"``, ``"zeta"``.
+        ``"vertices"``, ``"mu"``, ``"xbar"``, ``"zeta"`` (and optionally ``"weights"``, the
+        :func:`tsfuzzy.lmis.vertex_products` of the vertices).
     strict : tuple of str
         The families posed and certified strictly (``< 0``); the others are ``<= 0``.
     recover : callable
@@ -166,7 +167,8 @@ def _nullsum_blocks(V: dict, data: dict, bmat: Callable) -> dict:
 def _global_blocks(name: str) -> Callable[..., dict]:
     def blocks(V: dict, data: dict, bmat: Callable) -> dict:
         return {name: lmis.global_blocks(V, data["A"], data["B"], data["aA"], data["aB"],
-                                         data["alpha"], data["vertices"], bmat)}
+                                         data["alpha"], data["vertices"], bmat,
+                                         weights=data.get("weights"))}
     return blocks
 
 
