@@ -201,3 +201,86 @@ def test_vertex_pattern_is_structure():
     tsf.design_global(model, 0.04, lower=[-1.0, 0.0], upper=[0.0, 1.0])  # v = 0 possible
     tsf.design_global(model, 0.04, 0.0)  # one vertex, at 0
     assert _backend.cache_info().misses == 3
+
+
+@pytest.mark.parametrize("method, seed, size", CASES)
+def test_direct_assembly_is_the_posed_problem(method, seed, size):
+    """At random numbers, ``b - A x`` of the direct assembly is the box and the svec of
+    ``t I - G`` for every block ``G`` the method poses, evaluated with numpy."""
+    rng = np.random.default_rng(seed)
+    form = formulation(method, random_model(rng, *size), alpha=float(rng.uniform(0.01, 1)))
+    direct = _backend._Compiled(form).direct
+    A, b, cones = direct.data(form.data)
+    x = rng.normal(size=direct.nvar)
+    slack = b - A @ x
+    nx = direct.nx
+    np.testing.assert_allclose(slack[:2 * nx], np.concatenate([1 - x[:nx], 1 + x[:nx]]))
+    values = {}
+    for k, spec in enumerate(direct.specs):
+        val = direct.value(k, x)
+        if spec.symmetric:
+            val = (_backend._duplication(spec.shape[0]) @ val).reshape(spec.shape, order="F")
+        values.setdefault(spec.name, []).append(val)
+    values = {k: (np.stack(v) if len(v) > 1 or k in ("T", "S", "U", "M") else v[0])
+              for k, v in values.items()}
+    blocks = [G for fam in _backend.evaluate(form.method, values, form.data, *size).values()
+              for _, G in fam]
+    assert len(cones) == 1 + len(blocks)
+    at, t = 2 * nx, x[nx]
+    for G in blocks:
+        s = G.shape[0]
+        ii, jj, w = _backend._svec_index(s)
+        S = t * np.eye(s) - 0.5 * (G + G.T)
+        np.testing.assert_allclose(slack[at:at + len(ii)], w * S[ii, jj], atol=1e-12)
+        at += len(ii)
+    assert at == len(b)
+
+
+@pytest.mark.parametrize("method, seed, size", CASES)
+def test_direct_assembly_matches_cvxpy_problem_solve(method, seed, size):
+    """Clarabel on the direct assembly and cvxpy's ``problem.solve`` give the same
+    optimum and the same certified answer."""
+    rng = np.random.default_rng(100 + seed)
+    _backend.clear_cache()
+    for _ in range(3):
+        model = random_model(rng, *size)
+        form = formulation(method, model, alpha=float(rng.uniform(0.01, 1.0)))
+        direct = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                            direct=True)
+        ref = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                         fast=False)
+        assert direct.status == ref.status
+        assert direct.objective == pytest.approx(ref.objective, abs=1e-7)  # t*
+        assert direct.feasible == ref.feasible
+        assert direct.margin == pytest.approx(ref.margin, abs=1e-6)
+
+
+
+def test_large_problems_are_assembled_directly_and_small_ones_compiled(monkeypatch):
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    small = _backend._Compiled(formulation("global", model))
+    assert not small.auto_direct and small._problem is not None
+    monkeypatch.setattr(_backend, "DIRECT_MIN_ENTRIES", 1)
+    large = _backend._Compiled(formulation("global", model))
+    assert large.auto_direct and large._problem is None  # cvxpy not compiled
+    out = large.solve(large.form.data, _backend.CLARABEL, {})
+    ref = small.solve(small.form.data, _backend.CLARABEL, {}, fast=False)
+    assert out[0] == ref[0] and out[2] == pytest.approx(ref[2], abs=1e-7)
+    assert large._problem is None
+
+
+def test_direct_assembly_decides_like_cvxpy_across_the_frontier():
+    """Along a line of the paper's (a, b) plane that crosses Theorem 2's frontier, the
+    direct assembly and cvxpy's problem.solve certify the same designs."""
+    seen = set()
+    for b in (0.6, 1.0, 1.4, 1.8):
+        model = tsf.examples.stabilization_example(10.0, b)
+        form = formulation("global", model, alpha=0.04)
+        direct = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                            direct=True)
+        ref = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                         fast=False)
+        assert direct.feasible == ref.feasible
+        assert direct.margin == pytest.approx(ref.margin, abs=1e-6)
+        seen.add(ref.feasible)
+    assert seen == {True, False}

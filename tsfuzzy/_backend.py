@@ -48,6 +48,10 @@ SOLVER_DEFAULTS: dict[str, dict[str, Any]] = {
     "SCS": {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 5000},
 }
 CACHE_SIZE = 64
+#: Bounded-form problems with at least this many block entries (sum of the squared block
+#: sizes) are assembled directly instead of compiled by cvxpy: there cvxpy's compilation
+#: costs seconds and the re-assembly at each solve a small fraction of Clarabel's time.
+DIRECT_MIN_ENTRIES = 2000
 
 CacheInfo = namedtuple("CacheInfo", ["hits", "misses", "size", "maxsize"])
 
@@ -138,6 +142,28 @@ class _Compiled:
         self.lock = threading.Lock()
         self.form = form
         self.specs = form.method.variables(form.r, form.n, form.m)
+        self.fast: _FastPath | None = None
+        self.fast_error = ""
+        self._problem: cp.Problem | None = None
+        #: the direct assembly (no cvxpy) of the bounded form with Clarabel, used for
+        #: large problems (see :data:`DIRECT_MIN_ENTRIES`)
+        self.direct: _Direct | None = None
+        if form.objective == "bounded" and form.svec and form.congruence is None:
+            self.direct = _Direct(self)
+        self.auto_direct = (self.direct is not None
+                            and self.direct.entries >= DIRECT_MIN_ENTRIES)
+        if not self.auto_direct:
+            self._build()
+
+    @property
+    def problem(self) -> cp.Problem:
+        """The cvxpy problem, compiled when first needed."""
+        if self._problem is None:
+            self._build()
+        return self._problem
+
+    def _build(self) -> None:
+        form = self.form
         self.params: dict[int, tuple] = {}  # parameter id -> its path in the data
         data = {k: self._parameter(k, v) if k in form.parameters else v
                 for k, v in form.data.items()}
@@ -148,13 +174,12 @@ class _Compiled:
         if form.objective == "bounded":
             for leaf in self.leaves:
                 constraints += [leaf <= 1, leaf >= -1]
-            self.problem = cp.Problem(cp.Minimize(self.t), constraints)
+            problem = cp.Problem(cp.Minimize(self.t), constraints)
         else:
-            self.problem = cp.Problem(cp.Maximize(cp.log_det(V["H"])), constraints)
-        if form.parameters and not self.problem.is_dpp():  # pragma: no cover - a bug
+            problem = cp.Problem(cp.Maximize(cp.log_det(V["H"])), constraints)
+        if form.parameters and not problem.is_dpp():  # pragma: no cover - a bug
             raise RuntimeError("internal error: the LMI problem is not DPP")
-        self.fast: _FastPath | None = None
-        self.fast_error = ""
+        self._problem = problem
 
     def _parameter(self, name: str, value: Any, path: tuple = ()) -> Any:
         """Parameters shaped like ``value``: an array, a list or a dict of those."""
@@ -200,6 +225,7 @@ class _Compiled:
 
     def parameter_values(self, data: dict) -> dict[int, np.ndarray]:
         """Map parameter ids to their values in ``data``."""
+        self.problem  # noqa: B018 - compiles the cvxpy problem (and its parameters)
         out = {}
         for pid, path in self.params.items():
             v = data
@@ -212,15 +238,25 @@ class _Compiled:
         for p in self.problem.parameters():
             p.value = values[p.id]
 
-    def solve(self, data: dict, solver: str, options: dict,
-              fast: bool = True) -> tuple[str, float, float, dict | None, str]:
-        """``(status, solve_time, objective, values, message)``; never raises."""
-        values_in = self.parameter_values(data)
+    def solve(self, data: dict, solver: str, options: dict, fast: bool = True,
+              direct: bool | None = None) -> tuple[str, float, float, dict | None, str]:
+        """``(status, solve_time, objective, values, message)``; never raises.
+
+        With Clarabel and ``fast``, the bounded form is solved through the direct
+        assembly if ``direct`` (``None``: if the problem is large) and otherwise through
+        cvxpy's parameter map; ``fast=False`` always calls cvxpy's ``problem.solve``.
+        """
         opts = dict(options)
+        if direct is None:
+            direct = self.auto_direct
         with self.lock:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
+                    if fast and solver == CLARABEL and direct and self.direct is not None:
+                        status, solve_time, x = self.direct.solve(data, opts)
+                        return self._read(status, solve_time, x, self.direct.value)
+                    values_in = self.parameter_values(data)
                     if fast and solver == CLARABEL and self.form.svec and self.params:
                         path = self._fast_path(values_in)
                         if path is not None:
@@ -252,8 +288,9 @@ class _Compiled:
             stats.solve_time is not None else float("nan")
         if any(leaf.value is None for leaf in self.leaves):
             return self._read(status, solve_time, None, None)
+        leaves = self.leaves + [self.t]
         return self._read(status, solve_time, True,
-                          lambda leaf, _: np.asarray(leaf.value, dtype=float))
+                          lambda k, _: np.asarray(leaves[k].value, dtype=float))
 
     def _read(self, status: str, solve_time: float, x: Any,
               value: Callable | None) -> tuple:
@@ -261,8 +298,8 @@ class _Compiled:
             return status, solve_time, float("nan"), None, \
                 f"the solver returned no point (status {status})"
         values: dict[str, Any] = {}
-        for spec, leaf in zip(self.specs, self.leaves):
-            val = np.array(value(leaf, x), dtype=float)
+        for k, spec in enumerate(self.specs):
+            val = np.array(value(k, x), dtype=float)
             if spec.symmetric:
                 if self.form.svec:
                     val = (_duplication(spec.shape[0]) @ val).reshape(spec.shape, order="F")
@@ -276,8 +313,8 @@ class _Compiled:
         if not all(np.all(np.isfinite(v)) for v in values.values()):
             return status, solve_time, float("nan"), None, \
                 f"the solver returned NaN (status {status})"
-        t_opt = float("nan") if self.t is None else \
-            float(np.asarray(value(self.t, x)).reshape(-1)[0])
+        t_opt = float("nan") if self.form.objective != "bounded" else \
+            float(np.asarray(value(len(self.specs), x)).reshape(-1)[0])
         return status, solve_time, t_opt, values, ""
 
 
@@ -326,8 +363,8 @@ class _FastPath:
         self.P = sparse.csc_matrix((nvar, nvar))
         self.cones = dims_to_solver_cones(data["dims"])
         self._A = None
-        self.slices = {leaf.id: (pp.var_id_to_col[leaf.id], leaf.size)
-                       for leaf in prob.leaves + [prob.t]}
+        self.leaves = prob.leaves + [prob.t]
+        self.slices = [(pp.var_id_to_col[leaf.id], leaf.size) for leaf in self.leaves]
         # sanity check against cvxpy's own data at the current parameter values
         A_fast, b_fast = self.data({p.id: p.value for p in prob.problem.parameters()})
         if (abs(A_fast - data[cp.settings.A]).max() > 1e-12
@@ -364,9 +401,208 @@ class _FastPath:
             x = None
         return status, float(sol.solve_time), x
 
-    def value(self, leaf: cp.Variable, x: np.ndarray) -> np.ndarray:
-        col, size = self.slices[leaf.id]
-        return x[col:col + size].reshape(leaf.shape, order="F")
+    def value(self, k: int, x: np.ndarray) -> np.ndarray:
+        """Entries of the ``k``-th variable (``k = len(specs)``: ``t``)."""
+        col, size = self.slices[k]
+        return x[col:col + size].reshape(self.leaves[k].shape, order="F")
+
+
+# -- direct assembly of the conic data (no cvxpy) ---------------------------------------
+
+class _Affine:
+    """A batch of matrices ``c[0] + sum_k x_k c[1 + k]``: an affine matrix of ``x``.
+
+    The block functions of :mod:`tsfuzzy.lmis` use only sums, products with constant
+    matrices and scalars, transposes and ``bmat``; on this class they yield every block's
+    coefficients exactly (``c`` has shape ``(1 + len(x), rows, cols)``).
+    """
+
+    __array_ufunc__ = None  # numpy defers to the reflected operators below
+    __slots__ = ("c",)
+
+    def __init__(self, c: np.ndarray) -> None:
+        self.c = c
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.c.shape[1:]
+
+    @property
+    def T(self) -> _Affine:
+        return _Affine(np.swapaxes(self.c, 1, 2))
+
+    def _lift(self, other: Any) -> np.ndarray:
+        if isinstance(other, _Affine):
+            return other.c
+        c = np.zeros_like(self.c[:1]) if np.isscalar(other) and other == 0 else None
+        if c is not None:
+            return c
+        c = np.zeros((1,) + np.shape(other))
+        c[0] = other
+        return c
+
+    def __add__(self, other: Any) -> _Affine:
+        o = self._lift(other)
+        if o.shape[0] == self.c.shape[0]:
+            return _Affine(self.c + o)
+        out = self.c.copy()
+        out[0] += o[0]
+        return _Affine(out)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> _Affine:
+        return _Affine(-self.c)
+
+    def __sub__(self, other: Any) -> _Affine:
+        return self + (-other)
+
+    def __rsub__(self, other: Any) -> _Affine:
+        return (-self) + other
+
+    def __mul__(self, s: Any) -> _Affine:
+        return _Affine(self.c * float(s))
+
+    __rmul__ = __mul__
+
+    def __matmul__(self, M: Any) -> _Affine:
+        return _Affine(self.c @ np.asarray(M, dtype=float))
+
+    def __rmatmul__(self, M: Any) -> _Affine:
+        return _Affine(np.asarray(M, dtype=float) @ self.c)
+
+
+def _affine_bmat(rows: list[list[Any]]) -> _Affine:
+    nb = next(x.c.shape[0] for row in rows for x in row if isinstance(x, _Affine))
+
+    def lift(x: Any) -> np.ndarray:
+        if isinstance(x, _Affine):
+            return x.c
+        c = np.zeros((nb,) + np.shape(x))
+        c[0] = x
+        return c
+    return _Affine(np.concatenate([np.concatenate([lift(x) for x in row], axis=2)
+                                   for row in rows], axis=1))
+
+
+@functools.lru_cache(maxsize=64)
+def _svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows, columns and weights of Clarabel's ``svec`` (upper triangle by columns,
+    off-diagonal entries times sqrt 2)."""
+    ii, jj = [], []
+    for j in range(s):
+        for i in range(j + 1):
+            ii.append(i)
+            jj.append(j)
+    ii, jj = np.array(ii), np.array(jj)
+    w = np.where(ii == jj, 1.0, np.sqrt(2.0))
+    for a in (ii, jj, w):
+        a.setflags(write=False)
+    return ii, jj, w
+
+
+class _Direct:
+    """The bounded form's conic data assembled with numpy, solved by Clarabel directly.
+
+    Every block is evaluated once on :class:`_Affine` variables (the unit basis of the
+    decision entries), which gives its coefficients exactly; the symmetric parts, in
+    Clarabel's ``svec``, are the rows of ``A`` in ``A x + s = b``. This is the problem
+    the cvxpy path compiles (same variables, same box, same objective ``min t``), without
+    cvxpy's per-expression compilation, which dominates at scale.
+    """
+
+    def __init__(self, prob: _Compiled) -> None:
+        import clarabel
+        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
+            CLARABEL as CLARABEL_SOLVER,
+        )
+        from scipy import sparse
+
+        self._clarabel = clarabel
+        self._status_map = CLARABEL_SOLVER.STATUS_MAP
+        self._parse_opts = CLARABEL_SOLVER.parse_solver_opts
+        self._sparse = sparse
+        self.form = prob.form
+        self.specs = prob.specs
+        self.offsets, k = [], 0
+        for spec in self.specs:
+            rows, cols = spec.shape
+            size = rows * (rows + 1) // 2 if spec.symmetric else rows * cols
+            self.offsets.append((k, size))
+            k += size
+        self.nx = k               # entries of the decision variables; t is x[nx]
+        self.nvar = k + 1
+        zeros = _group(self.specs, lambda spec: np.zeros(spec.shape))
+        self.entries = sum(G.shape[0] ** 2 for blocks in
+                           self.form.method.blocks(zeros, self.form.data, np_bmat).values()
+                           for _, G in blocks)
+
+    def _variables(self) -> dict:
+        nb = self.nx + 1
+
+        where = iter(self.offsets)
+
+        def make(spec: VariableSpec) -> _Affine:  # called in the order of the specs
+            o, size = next(where)
+            rows, cols = spec.shape
+            c = np.zeros((nb, rows, cols))
+            if spec.symmetric:
+                ii, jj, _ = _svec_index(rows)
+                idx = 1 + o + np.arange(size)
+                c[idx, ii, jj] = 1.0
+                c[idx, jj, ii] = 1.0
+            else:
+                jj, ii = np.divmod(np.arange(size), rows)  # column-major
+                c[1 + o + np.arange(size), ii, jj] = 1.0
+            return _Affine(c)
+        return _group(self.specs, make)
+
+    def data(self, data: dict) -> tuple[Any, np.ndarray, list]:
+        """``(A, b, cones)`` of the bounded form at ``data``."""
+        families = self.form.method.blocks(self._variables(), data, _affine_bmat)
+        sp = self._sparse
+        nx = self.nx
+        eye = sp.identity(nx, format="csr")
+        pieces = [sp.hstack([eye, sp.csr_matrix((nx, 1))]),
+                  sp.hstack([-eye, sp.csr_matrix((nx, 1))])]
+        bs = [np.ones(2 * nx)]
+        cones = [self._clarabel.NonnegativeConeT(2 * nx)]
+        for blocks in families.values():
+            for _, G in blocks:
+                c = G.c
+                s = c.shape[1]
+                ii, jj, w = _svec_index(s)
+                sym = 0.5 * (c[:, ii, jj] + c[:, jj, ii]) * w  # (1 + nx, s(s+1)/2)
+                rows = sp.csr_matrix(sym[1:].T)
+                tcol = np.where(ii == jj, -1.0, 0.0)[:, None]
+                pieces.append(sp.hstack([rows, sp.csr_matrix(tcol)]))
+                bs.append(-sym[0])
+                cones.append(self._clarabel.PSDTriangleConeT(s))
+        A = sp.vstack(pieces, format="csc")
+        return A, np.concatenate(bs), cones
+
+    def solve(self, data: dict, opts: dict) -> tuple[str, float, np.ndarray | None]:
+        A, b, cones = self.data(data)
+        q = np.zeros(self.nvar)
+        q[self.nx] = 1.0
+        P = self._sparse.csc_matrix((self.nvar, self.nvar))
+        settings = self._parse_opts(False, opts)
+        solver = self._clarabel.DefaultSolver(P, q, A, b, cones, settings)
+        sol = solver.solve()
+        status = self._status_map.get(str(sol.status), "solver_error")
+        x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
+        if x is not None and (x.size != self.nvar or not np.all(np.isfinite(x))):
+            x = None
+        return status, float(sol.solve_time), x
+
+    def value(self, k: int, x: np.ndarray) -> np.ndarray:
+        """Entries of the ``k``-th variable (``svec`` for a symmetric one) or of ``t``."""
+        if k == len(self.specs):
+            return x[self.nx:self.nx + 1]
+        o, size = self.offsets[k]
+        spec = self.specs[k]
+        v = x[o:o + size]
+        return v if spec.symmetric else v.reshape(spec.shape, order="F")
 
 
 # -- the cache --------------------------------------------------------------------------
@@ -487,11 +723,12 @@ def _family_of(label: BlockLabel, method: _methods.Method) -> str:
 
 
 def solve_and_certify(form: Formulation, solver: str, options: dict, *,
-                      margin_tol: float, tol: float = 0.0, fast: bool = True) -> Outcome:
+                      margin_tol: float, tol: float = 0.0, fast: bool = True,
+                      direct: bool | None = None) -> Outcome:
     """Compile (or reuse), solve, read back, re-evaluate with numpy, recover, decide."""
     method, r, n, m = form.method, form.r, form.n, form.m
     status, solve_time, t_opt, values, message = compiled(form).solve(
-        form.data, solver, options, fast=fast)
+        form.data, solver, options, fast=fast, direct=direct)
     nan_g = np.full((r, m, n), np.nan)
     out = Outcome(status, solve_time, t_opt, values or {}, message,
                   K=nan_g, L=nan_g.copy() if method.derivative_gain else np.zeros((r, m, n)),
