@@ -3,7 +3,8 @@
 Runs, in this order: ``sweep.py`` (wall time against Clarabel time of one design),
 ``parallel_sweep.py`` (the stabilization grid serially and on two processes),
 ``scaling.py`` (``design_global`` as r and n grow, and ``derivative_vertices`` up to
-r = 12), ``distributed_sweep.py`` (the same grid on a Dask LocalCluster of two workers,
+r = 12), ``phi_sweep.py`` (a sweep over ``phi`` through one compiled problem against
+fresh compilations), ``distributed_sweep.py`` (the same grid on a Dask LocalCluster of two workers,
 recorded as "distributed") and ``book_build.py`` (the book build and the nbval suite
 from a clean checkout).
 Each prints its figures as it finishes. The JSON file also records the machine, the
@@ -39,10 +40,11 @@ sys.path.insert(0, str(HERE))
 import book_build
 import distributed_sweep
 import parallel_sweep
+import phi_sweep
 import scaling
 import sweep
 
-NAMES = ("sweep", "parallel_sweep", "scaling", "distributed", "book_build")
+NAMES = ("sweep", "parallel_sweep", "scaling", "phi_sweep", "distributed", "book_build")
 
 
 def package_state(folder: Path) -> str:
@@ -112,6 +114,7 @@ def main() -> None:
     steps = [("sweep", sweep.run, sweep.report),
              ("parallel_sweep", parallel_sweep.run, parallel_sweep.report),
              ("scaling", scaling.run, scaling.report),
+             ("phi_sweep", phi_sweep.run, phi_sweep.report),
              ("distributed", distributed_sweep.run, distributed_sweep.report),
              ("book_build", book_build.run, book_build.report)]
     if args.skip_book:

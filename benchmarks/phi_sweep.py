@@ -1,0 +1,119 @@
+"""Time a sweep over the derivative bound ``phi`` of Theorem 2 (issue 13, item 3).
+
+On a model with r = 3 rules and n = 2 states (m = 1: the two rules of the paper's example
+at (a, b) = (8, 1.4) and their midpoint as a third rule, so that Theorem 2's largest
+``phi`` is finite; random models of ``scaling.py`` are feasible at every ``phi`` or at
+none) ``design_global`` is run at 20 values of ``phi`` from 0.1 to 40 (symmetric bounds,
+crossing the frontier), then at 20 asymmetric boxes ``lower = -phi (1, 1/2, 1/4)``,
+``upper = phi (1/4, 1/2, 1)``:
+
+* *reused*: the cache is cleared once; the first design compiles, the others re-solve the
+  same compiled problem (the vertex values are parameters). The wall time and Clarabel's
+  own time per design are the medians over the designs after the first;
+* *fresh*: the cache is cleared before every design, so each one compiles (what every
+  new ``phi`` cost before the vertex values became parameters).
+
+Both runs must give the same answers: the script reports how many feasible flags differ
+(0 expected) and the largest difference of the certified margins. It also counts the
+compilations of ``tsfuzzy.search.largest_phi`` on the same model.
+
+Run:  .venv/bin/python benchmarks/phi_sweep.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+import tsfuzzy as tsf
+
+R, N, M = 3, 2, 1
+A_B = (8.0, 1.4)
+ALPHA = 0.04
+POINTS = 20
+
+
+def three_rule_model() -> tsf.TSModel:
+    """The paper's two rules at ``A_B`` and their midpoint."""
+    base = tsf.examples.stabilization_example(*A_B)
+    return tsf.TSModel(list(base.A) + [0.5 * (base.A[0] + base.A[1])],
+                       list(base.B) + [0.5 * (base.B[0] + base.B[1])])
+
+
+def _sweep(model: tsf.TSModel, bounds: list[dict], fresh: bool) -> dict:
+    tsf.clear_problem_cache()
+    designs, start = [], time.perf_counter()
+    for kw in bounds:
+        if fresh:
+            tsf.clear_problem_cache()
+        designs.append(tsf.design_global(model, ALPHA, **kw))
+    elapsed = time.perf_counter() - start
+    info = tsf.problem_cache_info()
+    rest = designs[1:] if not fresh else designs
+    wall = float(np.median([d.wall_time for d in rest]))
+    clar = float(np.median([d.solve_time for d in rest]))
+    return {"designs": designs, "first_design_ms": 1e3 * designs[0].wall_time,
+            "wall_ms": 1e3 * wall, "clarabel_ms": 1e3 * clar, "ratio": wall / clar,
+            "total_s": elapsed,
+            "compilations": info.misses if not fresh else len(bounds),
+            "cache_hits": info.hits}
+
+
+def run(points: int = POINTS) -> dict:
+    """Run both sweeps (symmetric and asymmetric bounds); return their figures."""
+    model = three_rule_model()
+    phis = np.geomspace(0.1, 40.0, points)
+    shape_lo, shape_up = np.array([1.0, 0.5, 0.25]), np.array([0.25, 0.5, 1.0])
+    sweeps = {"phi": [{"phi": float(p)} for p in phis],
+              "lower/upper": [{"lower": -p * shape_lo, "upper": p * shape_up}
+                              for p in phis]}
+    out: dict = {"r": R, "n": N, "m": M, "a_b": list(A_B), "alpha": ALPHA, "points": points,
+                 "phi_range": [float(phis[0]), float(phis[-1])], "sweeps": {}}
+    for name, bounds in sweeps.items():
+        reused = _sweep(model, bounds, fresh=False)
+        fresh = _sweep(model, bounds, fresh=True)
+        a, b = reused.pop("designs"), fresh.pop("designs")
+        out["sweeps"][name] = {
+            "reused": reused, "fresh": fresh,
+            "feasible": int(sum(d.feasible for d in a)),
+            "differing_verdicts": int(sum(x.feasible != y.feasible for x, y in zip(a, b))),
+            "max_margin_difference": float(max(abs(x.margin - y.margin)
+                                               for x, y in zip(a, b)))}
+    tsf.clear_problem_cache()
+    t0 = time.perf_counter()
+    res = tsf.search.largest_phi(model, "global", ALPHA, bracket=(0.1, 40.0))
+    out["largest_phi"] = {"phi_max": res.phi_max, "designs": res.n_designs,
+                          "compilations": tsf.problem_cache_info().misses,
+                          "elapsed_s": time.perf_counter() - t0}
+    return out
+
+
+def report(res: dict) -> None:
+    print(f"design_global (Theorem 2), r = {res['r']}, n = {res['n']}, m = {res['m']}, "
+          f"alpha = {res['alpha']}, (a, b) = {tuple(res['a_b'])} and midpoint rule: "
+          f"{res['points']} bounds, phi from "
+          f"{res['phi_range'][0]:g} to {res['phi_range'][1]:g}")
+    print(f"{'sweep':<12} {'run':<7} {'compiles':>8} {'first [ms]':>11} "
+          f"{'wall [ms]':>10} {'Clarabel [ms]':>14} {'ratio':>6} {'total [s]':>10}")
+    for name, s in res["sweeps"].items():
+        for run_name in ("reused", "fresh"):
+            f = s[run_name]
+            print(f"{name:<12} {run_name:<7} {f['compilations']:>8} "
+                  f"{f['first_design_ms']:>11.1f} {f['wall_ms']:>10.2f} "
+                  f"{f['clarabel_ms']:>14.2f} {f['ratio']:>6.2f} {f['total_s']:>10.2f}")
+        print(f"{'':<12} {s['feasible']} of {res['points']} feasible; verdicts differing "
+              f"between the runs: {s['differing_verdicts']}; largest margin difference "
+              f"{s['max_margin_difference']:.1e}")
+    lp = res["largest_phi"]
+    print(f"search.largest_phi: phi_max = {lp['phi_max']:.4g} after {lp['designs']} "
+          f"designs, {lp['compilations']} compilation(s), {lp['elapsed_s']:.2f} s")
+    print("target: wall / Clarabel <= 1.5 per design of the reused sweep")
+
+
+def main() -> None:
+    report(run())
+
+
+if __name__ == "__main__":
+    main()
