@@ -4,7 +4,9 @@ For r = 2..6 and n = 2, 4, 6 (m = 1), random models with stabilizable (controlla
 pairs (A_i, B_i), scattered around a common random pair, are drawn with a fixed seed. For
 each (r, n) the problem cache is cleared and
 
-* the first design is timed: it compiles the cvxpy problem (wall time of the call);
+* the first design is timed: it builds the problem (wall time of the call): cvxpy's
+  compilation, or for problems with at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES``
+  block entries the direct assembly of Clarabel's data;
 * the next designs, on new random models of the same size, re-solve the compiled problem
   with new data: their median wall time and median Clarabel time are reported;
 * the number of LMI blocks ``r + p r (r + 1) / 2`` (p = vertices of the derivative

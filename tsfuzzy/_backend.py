@@ -560,25 +560,33 @@ class _Direct:
     def data(self, data: dict) -> tuple[Any, np.ndarray, list]:
         """``(A, b, cones)`` of the bounded form at ``data``."""
         families = self.form.method.blocks(self._variables(), data, _affine_bmat)
-        sp = self._sparse
         nx = self.nx
-        eye = sp.identity(nx, format="csr")
-        pieces = [sp.hstack([eye, sp.csr_matrix((nx, 1))]),
-                  sp.hstack([-eye, sp.csr_matrix((nx, 1))])]
+        # the box: x <= 1 (rows 0..nx-1) and -x <= 1 (rows nx..2nx-1)
+        ar = np.arange(nx)
+        rows, cols, vals = [ar, nx + ar], [ar, ar], [np.ones(nx), -np.ones(nx)]
         bs = [np.ones(2 * nx)]
         cones = [self._clarabel.NonnegativeConeT(2 * nx)]
+        at = 2 * nx
         for blocks in families.values():
             for _, G in blocks:
                 c = G.c
                 s = c.shape[1]
                 ii, jj, w = _svec_index(s)
                 sym = 0.5 * (c[:, ii, jj] + c[:, jj, ii]) * w  # (1 + nx, s(s+1)/2)
-                rows = sp.csr_matrix(sym[1:].T)
-                tcol = np.where(ii == jj, -1.0, 0.0)[:, None]
-                pieces.append(sp.hstack([rows, sp.csr_matrix(tcol)]))
+                var, row = np.nonzero(sym[1:])
+                rows.append(at + row)
+                cols.append(var)
+                vals.append(sym[1:][var, row])
+                diag = np.flatnonzero(ii == jj)  # -t on the diagonal
+                rows.append(at + diag)
+                cols.append(np.full(len(diag), nx))
+                vals.append(-np.ones(len(diag)))
                 bs.append(-sym[0])
                 cones.append(self._clarabel.PSDTriangleConeT(s))
-        A = sp.vstack(pieces, format="csc")
+                at += len(ii)
+        A = self._sparse.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(at, self.nvar))
         return A, np.concatenate(bs), cones
 
     def solve(self, data: dict, opts: dict) -> tuple[str, float, np.ndarray | None]:
