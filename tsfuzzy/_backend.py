@@ -22,8 +22,20 @@ re-solved on the fast path: cvxpy's stored parameter-to-data map (``ParamConePro
 applied to the new parameter vector and Clarabel is called directly. That reads cvxpy
 internals, so it is checked against cvxpy's own data when it is set up and any failure
 falls back to ``problem.solve``; ``tests/test_backend.py`` compares the two on random
-problems of every method. Every solver warning is handled here and nowhere else, and no
-solver exception reaches a caller: it becomes a failed :class:`Outcome`.
+problems of every method.
+
+Large bounded-form problems (at least :data:`DIRECT_MIN_ENTRIES` block entries) are not
+compiled by cvxpy at all: :class:`_Direct` assembles Clarabel's data itself, by evaluating
+the method's block functions on :class:`_Affine` variables (a batch of unit matrices, which
+yields each block's coefficients exactly), and solves the same problem (same variables,
+box and objective). cvxpy's problem is then built only if a caller asks for it
+(``fast=False``, another solver); ``tests/test_backend.py`` checks the assembly against
+the blocks evaluated in numpy and its answers against ``problem.solve``. The vertex values
+of Theorem 2 are parameters (:func:`tsfuzzy.lmis.vertex_products`), so a sweep over the
+derivative bounds re-solves one cached problem on either path.
+
+Every solver warning is handled here and nowhere else, and no solver exception reaches a
+caller: it becomes a failed :class:`Outcome`.
 """
 
 from __future__ import annotations
