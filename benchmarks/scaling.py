@@ -6,7 +6,8 @@ each (r, n) the problem cache is cleared and
 
 * the first design is timed: it builds the problem (wall time of the call): cvxpy's
   compilation, or for problems with at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES``
-  block entries the direct assembly of Clarabel's data;
+  block entries the direct assembly of Clarabel's data; Clarabel's own time of that
+  design is recorded too (``first_clarabel_s``), so the building cost is the difference;
 * the next designs, on new random models of the same size, re-solve the compiled problem
   with new data: their median wall time and median Clarabel time are reported;
 * the number of LMI blocks ``r + p r (r + 1) / 2`` (p = vertices of the derivative
@@ -91,6 +92,7 @@ def measure(r: int, n: int, m: int, resolves: int, rng: np.random.Generator) -> 
         feasible += int(d.feasible)
     return {"r": r, "n": n, "m": m, **size,
             "first_design_s": first.wall_time,
+            "first_clarabel_s": first.solve_time,
             "resolve_wall_ms": 1e3 * float(np.median(wall)),
             "resolve_clarabel_ms": 1e3 * float(np.median(solve)),
             "designs": resolves + 1, "feasible": feasible, "skipped": False}

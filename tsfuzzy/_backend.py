@@ -161,7 +161,10 @@ class _Compiled:
         #: large problems (see :data:`DIRECT_MIN_ENTRIES`)
         self.direct: _Direct | None = None
         if form.objective == "bounded" and form.svec and form.congruence is None:
-            self.direct = _Direct(self)
+            try:
+                self.direct = _Direct(self)
+            except Exception:  # noqa: BLE001 - any failure means: compile with cvxpy
+                self.direct = None
         self.auto_direct = (self.direct is not None
                             and self.direct.entries >= DIRECT_MIN_ENTRIES)
         if not self.auto_direct:
