@@ -64,6 +64,10 @@ CACHE_SIZE = 64
 #: sizes) are assembled directly instead of compiled by cvxpy: there cvxpy's compilation
 #: costs seconds and the re-assembly at each solve a small fraction of Clarabel's time.
 DIRECT_MIN_ENTRIES = 2000
+#: Clarabel options of the direct path unless the caller overrides them. Without iterative
+#: refinement of the KKT solves a large problem solves 12-25 % faster here, with the same
+#: iterations and verdicts (``benchmarks/scaling.py`` counts them against the record).
+DIRECT_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False}
 
 CacheInfo = namedtuple("CacheInfo", ["hits", "misses", "size", "maxsize"])
 
@@ -609,7 +613,7 @@ class _Direct:
         q = np.zeros(self.nvar)
         q[self.nx] = 1.0
         P = self._sparse.csc_matrix((self.nvar, self.nvar))
-        settings = self._parse_opts(False, opts)
+        settings = self._parse_opts(False, {**DIRECT_DEFAULTS, **opts})
         solver = self._clarabel.DefaultSolver(P, q, A, b, cones, settings)
         sol = solver.solve()
         status = self._status_map.get(str(sol.status), "solver_error")
