@@ -82,7 +82,10 @@ def clear_problem_cache() -> None:
 def problem_cache_info() -> tuple:
     """Hits, misses, size and capacity of the cache of compiled problems.
 
-    A miss is one cvxpy compilation; the counts are those of this process since the
+    A miss is one problem built (a cvxpy compilation, or for a large problem the set-up of
+    the direct assembly); a hit is a design that re-solved a problem already built, such
+    as every design of a sweep over the model data, ``alpha`` or the bounds ``phi`` (or
+    ``lower``/``upper``) after the first. The counts are those of this process since the
     last :func:`clear_problem_cache`.
 
     Returns
