@@ -64,10 +64,15 @@ CACHE_SIZE = 64
 #: sizes) are assembled directly instead of compiled by cvxpy: there cvxpy's compilation
 #: costs seconds and the re-assembly at each solve a small fraction of Clarabel's time.
 DIRECT_MIN_ENTRIES = 2000
-#: Clarabel options of the direct path unless the caller overrides them. Without iterative
-#: refinement of the KKT solves a large problem solves 12-25 % faster here, with the same
-#: iterations and verdicts (``benchmarks/scaling.py`` counts them against the record).
-DIRECT_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False}
+#: Clarabel options of the direct path unless the caller overrides them: no iterative
+#: refinement of the KKT solves, and the faer factorisation on one thread (Clarabel's
+#: "auto" picks faer on all cores for the largest problems, which on a shared 2-core
+#: machine was slower: 14.5 s against 8.4 s at r = 6, n = 6). On random models of
+#: r = 3..6 rules the statuses, iterations and verdicts were the same as with Clarabel's
+#: defaults, 10-40 % faster (``benchmarks/scaling.py`` counts the verdicts against the
+#: record).
+DIRECT_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
+                                   "direct_solve_method": "faer", "max_threads": 1}
 
 CacheInfo = namedtuple("CacheInfo", ["hits", "misses", "size", "maxsize"])
 
