@@ -130,7 +130,7 @@ def test_bad_input():
         ensemble.simulate_batch(MODEL, WITH_L, [[0.1, 0.1, 0.1]], 1.0, 0.1)
     with pytest.raises(ValueError, match="dt must be at most"):
         ensemble.simulate_batch(MODEL, WITH_L, [[0.1, 0.1]], 1.0, 2.0)
-    with pytest.raises(ValueError, match="t_final must be > 0"):
+    with pytest.raises(ValueError, match="t_final must be a finite number > 0"):
         ensemble.simulate_batch(MODEL, WITH_L, [[0.1, 0.1]], -1.0, 0.1)
     with pytest.raises(ValueError, match="lie in the box"):
         ensemble.simulate_batch(MODEL, WITH_L, [[3.0, 0.1]], 1.0, 0.1, box=XBAR)

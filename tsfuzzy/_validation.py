@@ -212,3 +212,25 @@ def local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
         mu = unit_interval("mu", mu, r)
     return (model, phi, mu, box(xbar, n),
             gradient_vertices(zeta, r, n))
+
+
+def gains(model: Any, value: Any, name: str = "design") -> tuple[np.ndarray, np.ndarray]:
+    """``(K, L)`` of a Design or Gains, checked against the model's sizes.
+
+    Any object with ``K`` and ``L`` attributes is accepted (the simulations know the
+    designs only through these two arrays); one with a ``require_gains`` method (a
+    :class:`tsfuzzy.Design`) is asked first whether it has numbers.
+    """
+    if not (hasattr(value, "K") and hasattr(value, "L")):
+        raise TypeError(f"{name} must be a tsfuzzy.Design or a tsfuzzy.simulation.Gains, "
+                        f"got {type(value).__name__}")
+    if hasattr(value, "require_gains"):
+        value.require_gains()
+    r, n, m = model.r, model.n, model.m
+    K = real_array(f"{name}.K", value.K)
+    L = real_array(f"{name}.L", value.L)
+    for label, arr in ((f"{name}.K", K), (f"{name}.L", L)):
+        if arr.shape != (r, m, n):
+            raise ValueError(f"{label} must have shape ({r}, {m}, {n}) for this model, got "
+                             f"shape {arr.shape}")
+    return K, L

@@ -33,11 +33,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _validation
+from ._validation import positive_scalar, real_array
 from .models import TSModel
 from .results import Design
 from .simulation import COND_MAX, Gains
@@ -57,43 +58,6 @@ STATUS = {0: "undecided at the horizon", 1: "converged", 2: "left the box",
 
 
 # -- validation -------------------------------------------------------------------------
-
-def _real(name: str, value: Any) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be an array of real numbers, got "
-                        f"{type(value).__name__}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (no NaN or inf)")
-    return arr
-
-
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
-                                                         np.floating)):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be > 0, got {value}")
-    return value
-
-
-def _gains(model: TSModel, gains: Any) -> tuple[np.ndarray, np.ndarray]:
-    if not isinstance(gains, (Design, Gains)):
-        raise TypeError("gains must be a tsfuzzy.Design or a tsfuzzy.simulation.Gains, got "
-                        f"{type(gains).__name__}")
-    r, n, m = model.r, model.n, model.m
-    K = np.asarray(gains.K, dtype=float)
-    L = np.asarray(gains.L, dtype=float)
-    for name, arr in (("gains.K", K), ("gains.L", L)):
-        if arr.shape != (r, m, n):
-            raise ValueError(f"{name} must have shape ({r}, {m}, {n}) for this model, got "
-                             f"shape {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} holds NaN or inf (an infeasible design has no gains)")
-    return K, L
-
 
 def _batch_functions(model: TSModel, membership: Callable | None,
                      gradient: Callable | None, probe: np.ndarray):
@@ -315,25 +279,25 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
         raise TypeError(f"model must be a tsfuzzy.TSModel, got {type(model).__name__}")
     if not (model.has_membership and model.has_gradient):
         raise ValueError("model must have membership functions and gradients")
-    K, L = _gains(model, gains)
+    K, L = _validation.gains(model, gains, "gains")
     n = model.n
-    X0 = _real("x0", x0)
+    X0 = real_array("x0", x0)
     if X0.ndim == 1:
         X0 = X0[None, :]
     if X0.ndim != 2 or X0.shape[1] != n or X0.shape[0] == 0:
         raise ValueError(f"x0 must have shape (N, {n}) with N >= 1, got shape {X0.shape}")
-    t_final = _positive("t_final", t_final)
-    dt = _positive("dt", dt)
+    t_final = positive_scalar("t_final", t_final)
+    dt = positive_scalar("dt", dt)
     if dt > t_final:
         raise ValueError(f"dt must be at most t_final = {t_final}, got {dt}")
-    band = _positive("band", band)
-    converged = _positive("converged", converged)
-    cond_max = _positive("cond_max", cond_max)
+    band = positive_scalar("band", band)
+    converged = positive_scalar("converged", converged)
+    cond_max = positive_scalar("cond_max", cond_max)
     if isinstance(store_every, bool) or not isinstance(store_every, (int, np.integer)) \
             or store_every < 0:
         raise ValueError(f"store_every must be an integer >= 0, got {store_every!r}")
     if box is not None:
-        box = _real("box", box)
+        box = real_array("box", box)
         if box.shape != (n,) or np.any(box <= 0):
             raise ValueError(f"box must have shape ({n},) with entries > 0, got {box}")
         if np.any(np.abs(X0) > box):
@@ -519,7 +483,7 @@ class Basin:
         >>> bool(b.area_at(1.0) <= b.area_at(6.0))
         True
         """
-        horizon = _positive("horizon", horizon)
+        horizon = positive_scalar("horizon", horizon)
         if horizon > self.t_final + 1e-12:
             raise ValueError(f"horizon must be at most t_final = {self.t_final}")
         m = (self.status == 1) & (self.decided_at <= horizon + 1e-12)
@@ -629,7 +593,7 @@ def basin(model: TSModel, gains: Design | Gains, xbar: ArrayLike, resolution: in
         raise TypeError(f"model must be a tsfuzzy.TSModel, got {type(model).__name__}")
     if model.n != 2:
         raise ValueError(f"basin works for n = 2 states only, this model has n = {model.n}")
-    xbar = _real("xbar", xbar)
+    xbar = real_array("xbar", xbar)
     if xbar.shape != (2,) or np.any(xbar <= 0):
         raise ValueError(f"xbar must have shape (2,) with entries > 0, got {xbar}")
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) \

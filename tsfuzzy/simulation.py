@@ -89,25 +89,8 @@ class Gains:
 
 
 def _gains(model: TSModel, design: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``(K, L)`` of a Design or Gains, checked against the model's sizes.
-
-    Any object with ``K`` and ``L`` attributes is accepted (this module knows the
-    designs only through these two arrays); one with a ``require_gains`` method (a
-    :class:`tsfuzzy.Design`) is asked first whether it has numbers.
-    """
-    if not (hasattr(design, "K") and hasattr(design, "L")):
-        raise TypeError("design must be a tsfuzzy.Design or a tsfuzzy.simulation.Gains, "
-                        f"got {type(design).__name__}")
-    if hasattr(design, "require_gains"):
-        design.require_gains()
-    r, n, m = model.r, model.n, model.m
-    K = real_array("design.K", design.K)
-    L = real_array("design.L", design.L)
-    for name, arr in (("design.K", K), ("design.L", L)):
-        if arr.shape != (r, m, n):
-            raise ValueError(f"{name} must have shape ({r}, {m}, {n}) for this model, got "
-                             f"shape {arr.shape}")
-    return K, L
+    """``(K, L)`` of a Design or Gains, checked against the model's sizes."""
+    return _validation.gains(model, design, "design")
 
 
 def _loop(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray):
