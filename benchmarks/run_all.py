@@ -7,7 +7,8 @@ the clone's own ``tsfuzzy`` first on ``PYTHONPATH``, each study of ``STUDIES`` i
 ``sweep.py`` (wall time against Clarabel time of one design), ``parallel_sweep.py`` (the
 stabilization grid serially and on two processes), ``scaling.py`` (``design_global`` as
 r and n grow, and ``derivative_vertices`` up to r = 12), ``phi_sweep.py`` (a sweep over
-``phi`` through one compiled problem against fresh compilations), ``distributed_sweep.py`` (the
+``phi`` through one compiled problem against fresh compilations), ``early_stop.py`` (the
+early stop of the direct path against full solves), ``distributed_sweep.py`` (the
 same grid on a Dask LocalCluster of two workers, recorded as "distributed" and shown on
 the book's "Sweeps on a cluster" page) and ``book_build.py`` (the
 ``-W -n`` book build and the nbval suite, in that same clone). Each prints its figures as
@@ -55,6 +56,7 @@ STUDIES = (("sweep", "sweep"),
            ("parallel_sweep", "parallel_sweep"),
            ("scaling", "scaling"),
            ("phi_sweep", "phi_sweep"),
+           ("early_stop", "early_stop"),
            ("distributed", "distributed_sweep"),
            ("book_build", "book_build"))
 NAMES = tuple(name for name, _ in STUDIES)

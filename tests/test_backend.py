@@ -203,6 +203,17 @@ def test_vertex_pattern_is_structure():
     assert _backend.cache_info().misses == 3
 
 
+def assert_same_decision(early, full):
+    """An early-stopped answer decides like the full solve and keeps part of its margin."""
+    assert early.feasible == full.feasible
+    if early.status == _backend.STOPPED_EARLY:
+        assert early.feasible  # a stop that is not certified is solved again
+        assert full.margin <= early.margin < -1e-9
+        assert early.objective < 0
+    else:  # never stopped (t* >= 0, or a margin too thin), or solved again
+        assert early.margin == pytest.approx(full.margin, abs=1e-6)
+
+
 @pytest.mark.parametrize("method, seed, size", CASES)
 def test_direct_assembly_is_the_posed_problem(method, seed, size):
     """At random numbers, ``b - A x`` of the direct assembly is the box and the svec of
@@ -245,14 +256,17 @@ def test_direct_assembly_matches_cvxpy_problem_solve(method, seed, size):
     for _ in range(3):
         model = random_model(rng, *size)
         form = formulation(method, model, alpha=float(rng.uniform(0.01, 1.0)))
-        direct = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
-                                            direct=True)
+        direct = _backend.solve_and_certify(form, _backend.CLARABEL, {"early_stop": None},
+                                            margin_tol=1e-9, direct=True)
         ref = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
                                          fast=False)
         assert direct.status == ref.status
         assert direct.objective == pytest.approx(ref.objective, abs=1e-7)  # t*
         assert direct.feasible == ref.feasible
         assert direct.margin == pytest.approx(ref.margin, abs=1e-6)
+        early = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                           direct=True)  # the direct path's default stop
+        assert_same_decision(early, ref)
 
 
 
@@ -263,7 +277,7 @@ def test_large_problems_are_assembled_directly_and_small_ones_compiled(monkeypat
     monkeypatch.setattr(_backend, "DIRECT_MIN_ENTRIES", 1)
     large = _backend._Compiled(formulation("global", model))
     assert large.auto_direct and large._problem is None  # cvxpy not compiled
-    out = large.solve(large.form.data, _backend.CLARABEL, {})
+    out = large.solve(large.form.data, _backend.CLARABEL, {}, early_stop=None)
     ref = small.solve(small.form.data, _backend.CLARABEL, {}, fast=False)
     assert out[0] == ref[0] and out[2] == pytest.approx(ref[2], abs=1e-7)
     assert large._problem is None
@@ -276,11 +290,94 @@ def test_direct_assembly_decides_like_cvxpy_across_the_frontier():
     for b in (0.6, 1.0, 1.4, 1.8):
         model = tsf.examples.stabilization_example(10.0, b)
         form = formulation("global", model, alpha=0.04)
-        direct = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
-                                            direct=True)
+        direct = _backend.solve_and_certify(form, _backend.CLARABEL, {"early_stop": None},
+                                            margin_tol=1e-9, direct=True)
         ref = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
                                          fast=False)
         assert direct.feasible == ref.feasible
         assert direct.margin == pytest.approx(ref.margin, abs=1e-6)
+        early = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
+                                           direct=True)
+        assert_same_decision(early, ref)
         seen.add(ref.feasible)
     assert seen == {True, False}
+
+
+# -- the early stop of the direct path --------------------------------------------------
+
+def info(t, d, res=1e-9):
+    from types import SimpleNamespace
+    return SimpleNamespace(cost_primal=t, cost_dual=d, res_primal=res)
+
+
+def test_early_stop_rule():
+    rule = _backend.early_stop_rule(0.1)
+    assert rule(info(-1.0, -1.05))                    # t < 0, gap 5 % of |t|
+    assert not rule(info(-1.0, -1.2))                 # gap 20 % of |t|
+    assert not rule(info(1e-3, 0.0))                  # t >= 0: never stopped
+    assert not rule(info(0.0, 0.0))
+    assert not rule(info(-1.0, -1.05, res=1e-4))      # not yet primal feasible
+    assert _backend.early_stop_rule(1.0)(info(-1.0, -1.9))
+
+
+@pytest.mark.parametrize("bad", [0, 0.0, -0.1, 1.5, True, "0.1", [0.1]])
+def test_early_stop_option_is_validated(bad):
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    with pytest.raises(ValueError, match="early_stop"):
+        tsf.design_global(model, 0.04, 1.0, solver_options={"early_stop": bad})
+
+
+def test_early_stop_is_clarabel_and_bounded_form_only():
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    with pytest.raises(ValueError, match="early_stop.*SCS"):
+        tsf.design_global(model, 0.04, 1.0, solver="SCS",
+                          solver_options={"early_stop": 0.1})
+    with pytest.raises(ValueError, match="early_stop.*log det"):
+        ex = tsf.examples.doa_example()
+        tsf.design_local(ex.model, 0.006, 28.5, 0.83, ex.xbar, ex.zeta,
+                         solver_options={"early_stop": 0.1})
+
+
+def test_early_stop_on_small_problems_only_when_asked():
+    model = tsf.examples.stabilization_example(8.0, 1.4)
+    default = tsf.design_global(model, 0.04, 1.0)
+    asked = tsf.design_global(model, 0.04, 1.0, solver_options={"early_stop": 1.0})
+    assert default.status == "optimal" and default.feasible
+    assert asked.status == _backend.STOPPED_EARLY and asked.feasible
+    assert default.margin < asked.margin < 0
+
+
+def test_uncertified_early_stop_is_solved_again():
+    """With margin_tol between the early point's margin and the optimum's, the early
+    point fails the certificate; the full solve decides (and its time is added)."""
+    form = formulation("global", tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04)
+    full = _backend.solve_and_certify(form, _backend.CLARABEL, {"early_stop": None},
+                                      margin_tol=1e-9, direct=True)
+    early = _backend.solve_and_certify(form, _backend.CLARABEL, {"early_stop": 1.0},
+                                       margin_tol=1e-9, direct=True)
+    assert full.feasible and early.feasible and early.status == _backend.STOPPED_EARLY
+    assert full.margin < early.margin < 0
+    tol = -0.5 * (full.margin + early.margin)
+    again = _backend.solve_and_certify(form, _backend.CLARABEL, {"early_stop": 1.0},
+                                       margin_tol=tol, direct=True)
+    assert again.feasible and again.status == full.status
+    assert again.margin == pytest.approx(full.margin, abs=1e-9)
+    assert again.solve_time > full.solve_time * 0.5 + early.solve_time * 0.5
+
+
+def test_early_stop_keeps_the_grid(monkeypatch):
+    """On the direct path (forced for the paper's small example) the default early stop
+    gives the same grid of verdicts as solving every point to Clarabel's tolerances."""
+    monkeypatch.setattr(_backend, "DIRECT_MIN_ENTRIES", 1)
+    _backend.clear_cache()
+    a, b = np.linspace(-10, 10, 5), np.linspace(0.2, 2.0, 4)
+    kw = dict(methods=("nullsum", "global-noL", "global"), certify=False)
+    early = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, a, b, **kw)
+    full = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, a, b, **kw,
+                                        solver_options={"early_stop": None})
+    stopped = 0
+    for m in kw["methods"]:
+        np.testing.assert_array_equal(early.feasible[m], full.feasible[m])
+        stopped += int((early.status[m] == _backend.STOPPED_EARLY).sum())
+    assert stopped > 0  # the stop was used
+    _backend.clear_cache()

@@ -73,8 +73,76 @@ DIRECT_MIN_ENTRIES = 2000
 #: record).
 DIRECT_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
                                    "direct_solve_method": "faer", "max_threads": 1}
+#: ``early_stop`` of the direct path unless the caller sets it (``solver_options``): stop
+#: Clarabel at the first iterate whose ``t`` is negative, nearly primal feasible and
+#: within this fraction of Clarabel's dual bound (see :func:`early_stop_rule`). The
+#: point is then certified like any other; if it fails, the problem is solved again to
+#: Clarabel's own tolerances, so a verdict is never decided by the stop. On the other
+#: paths the default is ``None`` (solve to Clarabel's tolerances).
+EARLY_STOP = 0.1
+#: Largest relative primal residual (Clarabel's ``res_primal``) at which an iterate may
+#: be stopped early.
+EARLY_STOP_RES = 1e-6
+#: The status of a design whose Clarabel run was stopped by :func:`early_stop_rule`.
+STOPPED_EARLY = "stopped_early"
 
 CacheInfo = namedtuple("CacheInfo", ["hits", "misses", "size", "maxsize"])
+
+
+def early_stop_rule(rho: float) -> Callable[[Any], bool]:
+    """Clarabel termination callback of the bounded form: stop once ``t`` is won.
+
+    The bounded form minimises ``t`` and the condition holds iff ``t* < 0``. Once an
+    iterate has ``t < 0``, relative primal residual at most :data:`EARLY_STOP_RES` and a
+    duality gap ``t - d`` at most ``rho |t|`` (``d``: Clarabel's dual objective), the
+    remaining iterations only refine a point that already answers the question; they
+    are skipped. An iterate that never meets the rule (``t* >= 0``, or a thin margin that
+    is not resolved before Clarabel's own tolerances) is not stopped: the run is the
+    full one.
+
+    Parameters
+    ----------
+    rho : float
+        Relative gap ``(t - d) / |t|`` at which to stop, in ``(0, 1]``.
+
+    Returns
+    -------
+    callable
+        ``rule(info) -> bool`` for ``clarabel.DefaultSolver.set_termination_callback``.
+    """
+    def rule(info: Any) -> bool:
+        t, d = info.cost_primal, info.cost_dual
+        return bool(t < 0.0 and info.res_primal <= EARLY_STOP_RES
+                    and t - d <= rho * abs(t))
+    return rule
+
+
+def early_stop_option(options: dict, solver: str) -> tuple[float | None, dict]:
+    """Split tsfuzzy's ``early_stop`` from the solver's own options.
+
+    Returns ``(rho, rest)``: ``rho`` is the value given (``None`` to solve to Clarabel's
+    tolerances) or, if none is given, the string ``"default"`` (the direct path's
+    :data:`EARLY_STOP`, no early stop elsewhere).
+
+    Raises
+    ------
+    ValueError
+        If ``early_stop`` is not None or a number in ``(0, 1]``, or is given to a solver
+        other than Clarabel.
+    """
+    rest = dict(options)
+    if "early_stop" not in rest:
+        return "default", rest  # type: ignore[return-value]
+    rho = rest.pop("early_stop")
+    if solver != CLARABEL:
+        raise ValueError(f"solver_options 'early_stop' is an option of Clarabel's runs; "
+                         f"it cannot be given to {solver}")
+    if rho is None:
+        return None, rest
+    if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not 0 < rho <= 1:
+        raise ValueError(f"solver_options 'early_stop' must be None or a number in (0, 1], "
+                         f"got {rho!r}")
+    return float(rho), rest
 
 
 def solver_name(solver: Any) -> str:
@@ -263,12 +331,16 @@ class _Compiled:
             p.value = values[p.id]
 
     def solve(self, data: dict, solver: str, options: dict, fast: bool = True,
-              direct: bool | None = None) -> tuple[str, float, float, dict | None, str]:
+              direct: bool | None = None, early_stop: float | None | str = "default",
+              ) -> tuple[str, float, float, dict | None, str]:
         """``(status, solve_time, objective, values, message)``; never raises.
 
         With Clarabel and ``fast``, the bounded form is solved through the direct
         assembly if ``direct`` (``None``: if the problem is large) and otherwise through
         cvxpy's parameter map; ``fast=False`` always calls cvxpy's ``problem.solve``.
+        ``early_stop`` (see :func:`early_stop_rule`) applies to the two Clarabel calls of
+        our own; ``"default"`` means :data:`EARLY_STOP` on the direct path, ``None``
+        elsewhere.
         """
         opts = dict(options)
         if direct is None:
@@ -278,13 +350,15 @@ class _Compiled:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     if fast and solver == CLARABEL and direct and self.direct is not None:
-                        status, solve_time, x = self.direct.solve(data, opts)
+                        rho = EARLY_STOP if early_stop == "default" else early_stop
+                        status, solve_time, x = self.direct.solve(data, opts, rho)
                         return self._read(status, solve_time, x, self.direct.value)
                     values_in = self.parameter_values(data)
                     if fast and solver == CLARABEL and self.form.svec and self.params:
                         path = self._fast_path(values_in)
                         if path is not None:
-                            status, solve_time, x = path.solve(values_in, opts)
+                            rho = None if early_stop == "default" else early_stop
+                            status, solve_time, x = path.solve(values_in, opts, rho)
                             return self._read(status, solve_time, x, path.value)
                     return self._solve_cvxpy(values_in, solver, opts)
             except Exception as exc:  # noqa: BLE001 - no solver exception reaches a caller
@@ -413,17 +487,11 @@ class _FastPath:
         np.add.at(b, self.b_rows, vals[self.split:])
         return A, b
 
-    def solve(self, values: dict[int, np.ndarray],
-              opts: dict) -> tuple[str, float, np.ndarray | None]:
+    def solve(self, values: dict[int, np.ndarray], opts: dict,
+              early_stop: float | None = None) -> tuple[str, float, np.ndarray | None]:
         A, b = self.data(values)
-        settings = self._parse_opts(False, opts)
-        solver = self._clarabel.DefaultSolver(self.P, self.q, A, b, self.cones, settings)
-        sol = solver.solve()
-        status = self._status_map.get(str(sol.status), "solver_error")
-        x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
-        if x is not None and (x.size != self.nvar or not np.all(np.isfinite(x))):
-            x = None
-        return status, float(sol.solve_time), x
+        return _run_clarabel(self._clarabel, self._status_map, self.P, self.q, A, b,
+                             self.cones, self._parse_opts(False, opts), early_stop)
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``k = len(specs)``: ``t``)."""
@@ -507,6 +575,23 @@ def _affine_bmat(rows: list[list[Any]]) -> _Affine:
         return c
     return _Affine(np.concatenate([np.concatenate([lift(x) for x in row], axis=2)
                                    for row in rows], axis=1))
+
+
+def _run_clarabel(clarabel: Any, status_map: dict, P: Any, q: np.ndarray, A: Any,
+                  b: np.ndarray, cones: list, settings: Any,
+                  early_stop: float | None) -> tuple[str, float, np.ndarray | None]:
+    """One Clarabel run: ``(status, solve_time, x or None)``, stopped early if asked."""
+    solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
+    if early_stop is not None:
+        solver.set_termination_callback(early_stop_rule(early_stop))
+    sol = solver.solve()
+    name = str(sol.status)
+    status = STOPPED_EARLY if name == "CallbackTerminated" else \
+        status_map.get(name, "solver_error")
+    x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
+    if x is not None and (x.size != q.size or not np.all(np.isfinite(x))):
+        x = None
+    return status, float(sol.solve_time), x
 
 
 @functools.lru_cache(maxsize=64)
@@ -613,19 +698,15 @@ class _Direct:
             shape=(at, self.nvar))
         return A, np.concatenate(bs), cones
 
-    def solve(self, data: dict, opts: dict) -> tuple[str, float, np.ndarray | None]:
+    def solve(self, data: dict, opts: dict,
+              early_stop: float | None = None) -> tuple[str, float, np.ndarray | None]:
         A, b, cones = self.data(data)
         q = np.zeros(self.nvar)
         q[self.nx] = 1.0
         P = self._sparse.csc_matrix((self.nvar, self.nvar))
         settings = self._parse_opts(False, {**DIRECT_DEFAULTS, **opts})
-        solver = self._clarabel.DefaultSolver(P, q, A, b, cones, settings)
-        sol = solver.solve()
-        status = self._status_map.get(str(sol.status), "solver_error")
-        x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
-        if x is not None and (x.size != self.nvar or not np.all(np.isfinite(x))):
-            x = None
-        return status, float(sol.solve_time), x
+        return _run_clarabel(self._clarabel, self._status_map, P, q, A, b, cones, settings,
+                             early_stop)
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``svec`` for a symmetric one) or of ``t``."""
@@ -757,10 +838,37 @@ def _family_of(label: BlockLabel, method: _methods.Method) -> str:
 def solve_and_certify(form: Formulation, solver: str, options: dict, *,
                       margin_tol: float, tol: float = 0.0, fast: bool = True,
                       direct: bool | None = None) -> Outcome:
-    """Compile (or reuse), solve, read back, re-evaluate with numpy, recover, decide."""
+    """Compile (or reuse), solve, read back, re-evaluate with numpy, recover, decide.
+
+    A run stopped early (:func:`early_stop_rule`) whose point is not certified is
+    solved again without the stop; its ``solve_time`` is then the sum of both runs.
+
+    Raises
+    ------
+    ValueError
+        If ``options`` holds an invalid ``early_stop`` (:func:`early_stop_option`), or
+        one for the log det form.
+    """
+    rho, opts = early_stop_option(options, solver)
+    if rho != "default" and form.objective != "bounded":
+        raise ValueError("solver_options 'early_stop' applies to the bounded form of the "
+                         "global conditions only, not to Theorem 3's log det problem")
+    prob = compiled(form)
+    first = prob.solve(form.data, solver, opts, fast=fast, direct=direct, early_stop=rho)
+    out = _outcome(form, *first, margin_tol=margin_tol, tol=tol)
+    if out.status == STOPPED_EARLY and not out.feasible:
+        again = prob.solve(form.data, solver, opts, fast=fast, direct=direct,
+                           early_stop=None)
+        out = _outcome(form, *again, margin_tol=margin_tol, tol=tol)
+        out.solve_time += first[1]
+    return out
+
+
+def _outcome(form: Formulation, status: str, solve_time: float, t_opt: float,
+             values: dict | None, message: str, *, margin_tol: float,
+             tol: float) -> Outcome:
+    """Read back, re-evaluate with numpy, recover and decide one solver answer."""
     method, r, n, m = form.method, form.r, form.n, form.m
-    status, solve_time, t_opt, values, message = compiled(form).solve(
-        form.data, solver, options, fast=fast, direct=direct)
     nan_g = np.full((r, m, n), np.nan)
     out = Outcome(status, solve_time, t_opt, values or {}, message,
                   K=nan_g, L=nan_g.copy() if method.derivative_gain else np.zeros((r, m, n)),

@@ -13,6 +13,17 @@ whose optimum measures how feasible it is,
   is below ``-margin_tol``. A solver exception or failure becomes a ``Design`` with
   ``feasible=False`` and the reason in ``message``.
 
+Large problems (at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES`` block entries, e.g.
+Theorem 2 from r = 3 rules and n = 4 states on) are assembled for Clarabel directly and
+*stopped early*: Clarabel is stopped at the first iterate with ``t < 0``, relative primal
+residual at most 1e-6 and duality gap at most 0.1 ``|t|``. Such a design has ``status``
+``"stopped_early"`` and is certified like any other; if its point fails the certificate,
+the problem is solved again to Clarabel's tolerances, so the stop never decides a verdict.
+Its ``objective`` is then the ``t`` of that point, not the optimum (on random models of
+``benchmarks/early_stop.py`` the margin kept is measured against the full solve's).
+``solver_options={"early_stop": None}`` solves to Clarabel's tolerances; a number in
+(0, 1] sets the gap (and asks for the stop on small problems too).
+
 ``solver=`` picks any conic solver installed for cvxpy (Clarabel by default, SCS for a
 second opinion); the acceptance rule is the same for all. Problems with the same
 structure (method, r, n, m, number of polytope vertices and which of their coordinates
@@ -150,7 +161,8 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
     solver_options : dict, optional
         Keyword options for the solver (for SCS they update the defaults
         ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``). Solves are cold-started
-        unless ``{"warm_start": True}`` is given.
+        unless ``{"warm_start": True}`` is given. With Clarabel, ``"early_stop"``
+        (``None`` or a number in (0, 1]) sets the early stop of the module notes.
     margin_tol : float, optional
         The design is feasible if every block's largest eigenvalue is ``< -margin_tol``.
 
@@ -197,7 +209,8 @@ def design_flf_nullsum(model: TSModel, alpha: float, phi: ArrayLike, *,
     solver_options : dict, optional
         Keyword options for the solver (for SCS they update the defaults
         ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``). Solves are cold-started
-        unless ``{"warm_start": True}`` is given.
+        unless ``{"warm_start": True}`` is given. With Clarabel, ``"early_stop"``
+        (``None`` or a number in (0, 1]) sets the early stop of the module notes.
     margin_tol : float, optional
 
     Returns
@@ -256,7 +269,8 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
     solver_options : dict, optional
         Keyword options for the solver (for SCS they update the defaults
         ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``). Solves are cold-started
-        unless ``{"warm_start": True}`` is given.
+        unless ``{"warm_start": True}`` is given. With Clarabel, ``"early_stop"``
+        (``None`` or a number in (0, 1]) sets the early stop of the module notes.
     margin_tol : float, optional
         Feasible iff every block's largest eigenvalue is ``< -margin_tol``.
 

@@ -49,13 +49,15 @@ class Design:
         Largest eigenvalue over every LMI block (the condition asks for all < 0), or
         ``nan`` when there are no numbers to evaluate.
     status : str
-        The solver's status, or ``"solver_error"``.
+        The solver's status, ``"solver_error"``, or ``"stopped_early"`` (a large problem
+        whose Clarabel run was stopped once ``t < 0`` was won; see :mod:`tsfuzzy.designs`).
     solve_time : float
         Clarabel's own solve time in seconds (``nan`` on a solver error).
     wall_time : float
         Wall time of the whole design call in seconds (set-up, solve and certificate).
     objective : float
-        The optimal ``t`` of the bounded form (``nan`` if none).
+        The ``t`` of the bounded form at the returned point: its optimum, unless the run
+        was stopped early (``nan`` if none).
     variables : dict of str to ndarray
         The raw decision variables (``T``, ``R``, ``S``, ``U``, ``Y``, or ``X``, ``M``), each a
         single array or a stacked ``(r, ...)`` array.
