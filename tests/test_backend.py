@@ -371,7 +371,7 @@ def test_early_stop_keeps_the_grid(monkeypatch):
     monkeypatch.setattr(_backend, "DIRECT_MIN_ENTRIES", 1)
     _backend.clear_cache()
     a, b = np.linspace(-10, 10, 5), np.linspace(0.2, 2.0, 4)
-    kw = dict(methods=("nullsum", "global-noL", "global"), certify=False)
+    kw = {"methods": ("nullsum", "global-noL", "global"), "certify": False}
     early = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, a, b, **kw)
     full = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, a, b, **kw,
                                         solver_options={"early_stop": None})
