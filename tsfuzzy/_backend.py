@@ -34,6 +34,15 @@ the blocks evaluated in numpy and its answers against ``problem.solve``. The ver
 of Theorem 2 are parameters (:func:`tsfuzzy.lmis.vertex_products`), so a sweep over the
 derivative bounds re-solves one cached problem on either path.
 
+On the direct path Clarabel is by default stopped early (:func:`early_stop_rule`): the
+bounded form only has to show ``t* < 0``, and once an iterate with ``t < 0`` is nearly
+feasible and close to Clarabel's dual bound, the remaining iterations (more than half of
+a feasible r = 6, n = 6 solve, which ends "almost solved") refine a point that already
+answers. The point is certified like any other; a stopped point that fails the
+certificate is solved again without the stop, so a verdict is never decided by the stop.
+``benchmarks/early_stop.py`` measures verdicts, times and the margin kept against full
+solves.
+
 Every solver warning is handled here and nowhere else, and no solver exception reaches a
 caller: it becomes a failed :class:`Outcome`.
 """
