@@ -172,12 +172,12 @@ def study_note(study: dict, run: dict | None = None) -> str:
     ...             "started": "2026-12-13 18:24 UTC", "benchmark_s": 1.1,
     ...             "load_average_before": [0.16, 0.6, 1.4],
     ...             "load_average_after": [0.2, 0.6, 1.4]})
-    '`benchmarks/sweep.py`, started 2026-12-13 18:24 UTC, took 1 s; load average 0.16 before, 0.20 after; commit 0123456789.'
+    '`benchmarks/sweep.py`, started 2026-12-13 18:24 UTC, took 1 s; load average 0.16 before, 0.20 after; commit `0123456789`.'
     """
     text = (f"`{study['script']}`, started {study['started']}, took "
             f"{study['benchmark_s']:.0f} s; load average "
             f"{study['load_average_before'][0]:.2f} before, "
             f"{study['load_average_after'][0]:.2f} after")
     if run is None or study["commit"] != run["commit"]:
-        text += f"; commit {study['commit'][:10]}"
+        text += f"; commit `{study['commit'][:10]}`"
     return text + "."

@@ -14,13 +14,13 @@ whose optimum measures how feasible it is,
   ``feasible=False`` and the reason in ``message``.
 
 Large problems (at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES`` block entries, e.g.
-Theorem 2 from r = 3 rules and n = 4 states on) are assembled for Clarabel directly and
-*stopped early*: Clarabel is stopped at the first iterate with ``t < 0``, relative primal
-residual at most 1e-6 and duality gap at most 0.1 ``|t|``. Such a design has ``status``
-``"stopped_early"`` and is certified like any other; if its point fails the certificate,
-the problem is solved again to Clarabel's tolerances, so the stop never decides a verdict.
-Its ``objective`` is then the ``t`` of that point, not the optimum (on random models of
-``benchmarks/early_stop.py`` the margin kept is measured against the full solve's).
+Theorem 2 with r = 3 rules and n = 4 states, or r = 5 and n = 2) are assembled for
+Clarabel directly and *stopped early*: Clarabel is stopped at the first iterate with
+``t < 0``, relative primal residual at most 1e-6 and duality gap at most 0.1 ``|t|``.
+Such a design has ``status`` ``"stopped_early"`` and is certified like any other; if its
+point fails the certificate, the problem is solved again to Clarabel's tolerances, so the
+stop never decides a verdict. Its ``objective`` is the ``t`` of that point, not the
+optimum (``benchmarks/early_stop.py`` measures the margin kept against full solves).
 ``solver_options={"early_stop": None}`` solves to Clarabel's tolerances; a number in
 (0, 1] sets the gap (and asks for the stop on small problems too).
 
