@@ -320,11 +320,20 @@ def test_early_stop_rule():
     assert _backend.early_stop_rule(1.0)(info(-1.0, -1.9))
 
 
-@pytest.mark.parametrize("bad", [0, 0.0, -0.1, 1.5, True, "0.1", [0.1]])
+@pytest.mark.parametrize("bad", [0, 0.0, -0.1, 1.5, np.float64(2.0), np.nan, True, "0.1",
+                                 [0.1]])
 def test_early_stop_option_is_validated(bad):
     model = tsf.examples.stabilization_example(8.0, 1.4)
     with pytest.raises(ValueError, match="early_stop"):
         tsf.design_global(model, 0.04, 1.0, solver_options={"early_stop": bad})
+
+
+@pytest.mark.parametrize("good", [1, np.float64(0.5), 0.1, None])
+def test_early_stop_option_accepts_numbers_and_none(good):
+    rho, rest = _backend.early_stop_option({"early_stop": good, "max_iter": 50},
+                                           _backend.CLARABEL)
+    assert rest == {"max_iter": 50}
+    assert rho is None if good is None else rho == float(good)
 
 
 def test_early_stop_is_clarabel_and_bounded_form_only():

@@ -50,6 +50,7 @@ caller: it becomes a failed :class:`Outcome`.
 from __future__ import annotations
 
 import functools
+import numbers
 import threading
 import warnings
 from collections import OrderedDict, namedtuple
@@ -148,7 +149,7 @@ def early_stop_option(options: dict, solver: str) -> tuple[float | None, dict]:
                          f"it cannot be given to {solver}")
     if rho is None:
         return None, rest
-    if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not 0 < rho <= 1:
+    if isinstance(rho, bool) or not isinstance(rho, numbers.Real) or not 0 < rho <= 1:
         raise ValueError(f"solver_options 'early_stop' must be None or a number in (0, 1], "
                          f"got {rho!r}")
     return float(rho), rest
