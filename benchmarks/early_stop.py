@@ -19,8 +19,9 @@ None}`` for the full solve):
 For each design pair it records both verdicts, both statuses and Clarabel times, and the
 certified margins. It prints, per size, how many verdicts differ (0 expected), how many
 designs were stopped early, the median Clarabel time of the feasible designs both ways,
-and the smallest and the median ratio of the early margin to the full one (the share of
-the full solve's margin that the stopped point keeps; 1 where nothing was stopped).
+and, over the designs stopped early, the smallest and the median ratio of the early
+margin to the full one (the share of the full solve's margin that the stopped point
+keeps). The two runs of a pair alternate in order.
 
 Run:  .venv/bin/python benchmarks/early_stop.py [--models K]
 """
@@ -46,10 +47,18 @@ PHIS = np.geomspace(0.1, 40.0, 40)
 FULL = {"early_stop": None}
 
 
-def pair(model: tsf.TSModel, phi: float) -> dict:
-    """One design with the default stop and one solved to Clarabel's tolerances."""
-    early = tsf.design_global(model, ALPHA, phi)
-    full = tsf.design_global(model, ALPHA, phi, solver_options=FULL)
+def pair(model: tsf.TSModel, phi: float, early_first: bool = True) -> dict:
+    """One design with the default stop and one solved to Clarabel's tolerances.
+
+    ``early_first`` says which runs first (alternated by the callers, so that neither
+    way always meets a cold cache or a busier moment).
+    """
+    if early_first:
+        early = tsf.design_global(model, ALPHA, phi)
+        full = tsf.design_global(model, ALPHA, phi, solver_options=FULL)
+    else:
+        full = tsf.design_global(model, ALPHA, phi, solver_options=FULL)
+        early = tsf.design_global(model, ALPHA, phi)
     return {"phi": float(phi), "feasible": [bool(early.feasible), bool(full.feasible)],
             "status": [early.status, full.status],
             "clarabel_s": [float(early.solve_time), float(full.solve_time)],
@@ -58,9 +67,14 @@ def pair(model: tsf.TSModel, phi: float) -> dict:
 
 
 def summary(rows: list[dict]) -> dict:
-    """Counts, median times of the feasible designs, and the margin kept."""
+    """Counts, median times of the feasible designs, and the margin kept.
+
+    The margin kept is taken over the designs that were stopped early and certified
+    (the others are full solves: their ratio is 1 by construction).
+    """
     feas = [r for r in rows if r["feasible"][1]]
-    kept = [r["margin"][0] / r["margin"][1] for r in feas]
+    kept = [r["margin"][0] / r["margin"][1] for r in rows
+            if r["status"][0] == "stopped_early" and r["feasible"] == [True, True]]
     return {"designs": len(rows), "feasible": len(feas),
             "verdicts_differ": sum(r["feasible"][0] != r["feasible"][1] for r in rows),
             "stopped_early": sum(r["status"][0] == "stopped_early" for r in rows),
@@ -80,14 +94,15 @@ def run(models: int = 5, seed: int = 2026) -> dict:
     sizes = []
     for r, n in SIZES:
         tsf.clear_problem_cache()
-        rows = [pair(scaling.random_model(r, n, 1, rng), PHI) for _ in range(models)]
+        rows = [pair(scaling.random_model(r, n, 1, rng), PHI, k % 2 == 0)
+                for k in range(models)]
         sizes.append({"r": r, "n": n, "rows": rows, **summary(rows)})
     model = phi_sweep.three_rule_model()
     threshold = tsf._backend.DIRECT_MIN_ENTRIES
     tsf._backend.DIRECT_MIN_ENTRIES = 0
     try:
         tsf.clear_problem_cache()
-        sweep = [pair(model, phi) for phi in PHIS]
+        sweep = [pair(model, phi, k % 2 == 0) for k, phi in enumerate(PHIS)]
     finally:
         tsf._backend.DIRECT_MIN_ENTRIES = threshold
         tsf.clear_problem_cache()

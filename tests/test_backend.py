@@ -318,6 +318,10 @@ def test_early_stop_rule():
     assert not rule(info(0.0, 0.0))
     assert not rule(info(-1.0, -1.05, res=1e-4))      # not yet primal feasible
     assert _backend.early_stop_rule(1.0)(info(-1.0, -1.9))
+    # the bounds are inclusive
+    assert rule(info(-1.0, -1.0 - 0.1 * 1.0 + 1e-15))
+    assert rule(info(-1.0, -1.05, res=_backend.EARLY_STOP_RES))
+    assert not rule(info(-1.0, -1.05, res=2 * _backend.EARLY_STOP_RES))
 
 
 @pytest.mark.parametrize("bad", [0, 0.0, -0.1, 1.5, np.float64(2.0), np.nan, True, "0.1",
@@ -326,6 +330,32 @@ def test_early_stop_option_is_validated(bad):
     model = tsf.examples.stabilization_example(8.0, 1.4)
     with pytest.raises(ValueError, match="early_stop"):
         tsf.design_global(model, 0.04, 1.0, solver_options={"early_stop": bad})
+
+
+def test_early_stop_none_is_accepted_by_every_solver():
+    assert _backend.early_stop_option({"early_stop": None, "eps_abs": 1e-5}, "SCS") == \
+        (None, {"eps_abs": 1e-5})
+    assert _backend.early_stop_option({}, "SCS") == ("default", {})
+
+
+def test_sweeps_check_early_stop_before_any_task():
+    calls = []
+
+    def family(a, b):
+        calls.append((a, b))
+        return tsf.examples.stabilization_example(a, b)
+
+    for bad in ({"early_stop": 2.0}, {"early_stop": 0.1, "solver": "SCS"}):
+        opts = {"early_stop": bad["early_stop"]}
+        solver = bad.get("solver")
+        with pytest.raises(ValueError, match="early_stop"):
+            tsf.regions.feasibility_grid(family, [1.0, 2.0], [1.0], ("global",),
+                                         certify=False, solver=solver,
+                                         solver_options=opts)
+        with pytest.raises(ValueError, match="early_stop"):
+            tsf.regions.frontier(family, [1.0, 2.0], ("global",), solver=solver,
+                                 solver_options=opts)
+    assert calls == []
 
 
 @pytest.mark.parametrize("good", [1, np.float64(0.5), 0.1, None])
@@ -356,7 +386,7 @@ def test_early_stop_on_small_problems_only_when_asked():
     assert default.margin < asked.margin < 0
 
 
-def test_uncertified_early_stop_is_solved_again():
+def test_uncertified_early_stop_is_solved_again(monkeypatch):
     """With margin_tol between the early point's margin and the optimum's, the early
     point fails the certificate; the full solve decides (and its time is added)."""
     form = formulation("global", tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04)
@@ -367,11 +397,22 @@ def test_uncertified_early_stop_is_solved_again():
     assert full.feasible and early.feasible and early.status == _backend.STOPPED_EARLY
     assert full.margin < early.margin < 0
     tol = -0.5 * (full.margin + early.margin)
+    runs = []
+    run = _backend._run_clarabel
+
+    def recorded(*args):
+        out = run(*args)
+        runs.append((args[-1], out[0], out[1]))  # (early_stop, status, solve_time)
+        return out
+
+    monkeypatch.setattr(_backend, "_run_clarabel", recorded)
     again = _backend.solve_and_certify(form, _backend.CLARABEL, {"early_stop": 1.0},
                                        margin_tol=tol, direct=True)
+    assert [(r[0], r[1]) for r in runs] == [(1.0, _backend.STOPPED_EARLY),
+                                            (None, full.status)]
     assert again.feasible and again.status == full.status
     assert again.margin == pytest.approx(full.margin, abs=1e-9)
-    assert again.solve_time > full.solve_time * 0.5 + early.solve_time * 0.5
+    assert again.solve_time == pytest.approx(runs[0][2] + runs[1][2], rel=1e-12)
 
 
 def test_early_stop_keeps_the_grid(monkeypatch):

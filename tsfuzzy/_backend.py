@@ -36,9 +36,9 @@ derivative bounds re-solves one cached problem on either path.
 
 On the direct path Clarabel is by default stopped early (:func:`early_stop_rule`): the
 bounded form only has to show ``t* < 0``, and once an iterate with ``t < 0`` is nearly
-feasible and close to Clarabel's dual bound, the remaining iterations (more than half of
-a feasible r = 6, n = 6 solve, which ends "almost solved") refine a point that already
-answers. The point is certified like any other; a stopped point that fails the
+feasible and close to Clarabel's dual bound, the remaining iterations (on large feasible
+problems often about half of the run, which then ends "almost solved") refine a point
+that already answers. The point is certified like any other; a stopped point that fails the
 certificate is solved again without the stop, so a verdict is never decided by the stop.
 ``benchmarks/early_stop.py`` measures verdicts, times and the margin kept against full
 solves.
@@ -130,25 +130,25 @@ def early_stop_rule(rho: float) -> Callable[[Any], bool]:
 def early_stop_option(options: dict, solver: str) -> tuple[float | None, dict]:
     """Split tsfuzzy's ``early_stop`` from the solver's own options.
 
-    Returns ``(rho, rest)``: ``rho`` is the value given (``None`` to solve to Clarabel's
-    tolerances) or, if none is given, the string ``"default"`` (the direct path's
-    :data:`EARLY_STOP`, no early stop elsewhere).
+    Returns ``(rho, rest)``: ``rho`` is the value given (``None``: no stop, accepted by
+    every solver and form) or, if none is given, the string ``"default"`` (the direct
+    path's :data:`EARLY_STOP`, no early stop elsewhere).
 
     Raises
     ------
     ValueError
-        If ``early_stop`` is not None or a number in ``(0, 1]``, or is given to a solver
-        other than Clarabel.
+        If ``early_stop`` is not None or a number in ``(0, 1]``, or is a number given to
+        a solver other than Clarabel.
     """
     rest = dict(options)
     if "early_stop" not in rest:
         return "default", rest  # type: ignore[return-value]
     rho = rest.pop("early_stop")
-    if solver != CLARABEL:
-        raise ValueError(f"solver_options 'early_stop' is an option of Clarabel's runs; "
-                         f"it cannot be given to {solver}")
     if rho is None:
         return None, rest
+    if solver != CLARABEL:
+        raise ValueError(f"solver_options 'early_stop' is an option of Clarabel's runs; "
+                         f"{solver} takes only None")
     if isinstance(rho, bool) or not isinstance(rho, numbers.Real) or not 0 < rho <= 1:
         raise ValueError(f"solver_options 'early_stop' must be None or a number in (0, 1], "
                          f"got {rho!r}")
@@ -860,7 +860,7 @@ def solve_and_certify(form: Formulation, solver: str, options: dict, *,
         one for the log det form.
     """
     rho, opts = early_stop_option(options, solver)
-    if rho != "default" and form.objective != "bounded":
+    if rho not in ("default", None) and form.objective != "bounded":
         raise ValueError("solver_options 'early_stop' applies to the bounded form of the "
                          "global conditions only, not to Theorem 3's log det problem")
     prob = compiled(form)

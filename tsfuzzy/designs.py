@@ -19,10 +19,12 @@ Clarabel directly and *stopped early*: Clarabel is stopped at the first iterate 
 ``t < 0``, relative primal residual at most 1e-6 and duality gap at most 0.1 ``|t|``.
 Such a design has ``status`` ``"stopped_early"`` and is certified like any other; if its
 point fails the certificate, the problem is solved again to Clarabel's tolerances, so the
-stop never decides a verdict. Its ``objective`` is the ``t`` of that point, not the
-optimum (``benchmarks/early_stop.py`` measures the margin kept against full solves).
-``solver_options={"early_stop": None}`` solves to Clarabel's tolerances; a number in
-(0, 1] sets the gap (and asks for the stop on small problems too).
+stop never decides a verdict. Its ``objective`` and ``margin`` are those of that point,
+not of the optimum (``benchmarks/early_stop.py`` measures the margin kept against full
+solves), so they do not measure how feasible a large problem is and are not comparable
+across methods or bounds. ``solver_options={"early_stop": None}`` solves to Clarabel's
+tolerances (any solver accepts it); a number in (0, 1] sets the gap, and with Clarabel it
+asks for the stop on small problems too.
 
 ``solver=`` picks any conic solver installed for cvxpy (Clarabel by default, SCS for a
 second opinion); the acceptance rule is the same for all. Problems with the same

@@ -276,9 +276,9 @@ def _check_phi(phi: Any) -> Any:
 
 def _solver_kw(solver: Any, solver_options: Any) -> dict:
     """The solver arguments of every design, checked once before any task runs."""
-    _backend.solver_name(solver)
-    return {"solver": solver,
-            "solver_options": _validation.options("solver_options", solver_options) or None}
+    opts = _validation.options("solver_options", solver_options)
+    _backend.early_stop_option(opts, _backend.solver_name(solver))
+    return {"solver": solver, "solver_options": opts or None}
 
 
 # -- the tasks ------------------------------------------------------------------------------

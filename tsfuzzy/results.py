@@ -49,10 +49,13 @@ class Design:
         Largest eigenvalue over every LMI block (the condition asks for all < 0), or
         ``nan`` when there are no numbers to evaluate.
     status : str
-        The solver's status, ``"solver_error"``, or ``"stopped_early"`` (a large problem
-        whose Clarabel run was stopped once ``t < 0`` was won; see :mod:`tsfuzzy.designs`).
+        The solver's status, ``"solver_error"``, or ``"stopped_early"`` (Clarabel was
+        stopped once ``t < 0`` was won: by default on large problems; see
+        :mod:`tsfuzzy.designs`). A stopped run whose point failed the certificate is
+        solved again and reports that run's status.
     solve_time : float
-        Clarabel's own solve time in seconds (``nan`` on a solver error).
+        Clarabel's own solve time in seconds (``nan`` on a solver error); the sum of both
+        runs when a stopped run was solved again.
     wall_time : float
         Wall time of the whole design call in seconds (set-up, solve and certificate).
     objective : float
