@@ -436,16 +436,9 @@ class _FastPath:
     """
 
     def __init__(self, prob: _Compiled) -> None:
-        import clarabel
-        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
-            CLARABEL as CLARABEL_SOLVER,
-        )
         from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
         from scipy import sparse
 
-        self._clarabel = clarabel
-        self._status_map = CLARABEL_SOLVER.STATUS_MAP
-        self._parse_opts = CLARABEL_SOLVER.parse_solver_opts
         self._sparse = sparse
         data, _, _ = prob.problem.get_problem_data(cp.CLARABEL)
         pp = data[cp.settings.PARAM_PROB]
@@ -500,8 +493,7 @@ class _FastPath:
     def solve(self, values: dict[int, np.ndarray], opts: dict,
               early_stop: float | None = None) -> tuple[str, float, np.ndarray | None]:
         A, b = self.data(values)
-        return _run_clarabel(self._clarabel, self._status_map, self.P, self.q, A, b,
-                             self.cones, self._parse_opts(False, opts), early_stop)
+        return _run_clarabel(self.P, self.q, A, b, self.cones, opts, early_stop)
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``k = len(specs)``: ``t``)."""
@@ -587,17 +579,23 @@ def _affine_bmat(rows: list[list[Any]]) -> _Affine:
                                    for row in rows], axis=1))
 
 
-def _run_clarabel(clarabel: Any, status_map: dict, P: Any, q: np.ndarray, A: Any,
-                  b: np.ndarray, cones: list, settings: Any,
+def _run_clarabel(P: Any, q: np.ndarray, A: Any, b: np.ndarray, cones: list, opts: dict,
                   early_stop: float | None) -> tuple[str, float, np.ndarray | None]:
-    """One Clarabel run: ``(status, solve_time, x or None)``, stopped early if asked."""
-    solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
+    """One Clarabel run of our own data: ``(status, solve_time, x or None)``.
+
+    ``opts`` are Clarabel's options (parsed as cvxpy does); the run is stopped by
+    :func:`early_stop_rule` if ``early_stop`` is a number.
+    """
+    import clarabel
+    from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL as CONIF
+
+    solver = clarabel.DefaultSolver(P, q, A, b, cones, CONIF.parse_solver_opts(False, opts))
     if early_stop is not None:
         solver.set_termination_callback(early_stop_rule(early_stop))
     sol = solver.solve()
     name = str(sol.status)
     status = STOPPED_EARLY if name == "CallbackTerminated" else \
-        status_map.get(name, "solver_error")
+        CONIF.STATUS_MAP.get(name, "solver_error")
     x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
     if x is not None and (x.size != q.size or not np.all(np.isfinite(x))):
         x = None
@@ -632,14 +630,9 @@ class _Direct:
 
     def __init__(self, prob: _Compiled) -> None:
         import clarabel
-        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
-            CLARABEL as CLARABEL_SOLVER,
-        )
         from scipy import sparse
 
         self._clarabel = clarabel
-        self._status_map = CLARABEL_SOLVER.STATUS_MAP
-        self._parse_opts = CLARABEL_SOLVER.parse_solver_opts
         self._sparse = sparse
         self.form = prob.form
         self.specs = prob.specs
@@ -714,9 +707,7 @@ class _Direct:
         q = np.zeros(self.nvar)
         q[self.nx] = 1.0
         P = self._sparse.csc_matrix((self.nvar, self.nvar))
-        settings = self._parse_opts(False, {**DIRECT_DEFAULTS, **opts})
-        return _run_clarabel(self._clarabel, self._status_map, P, q, A, b, cones, settings,
-                             early_stop)
+        return _run_clarabel(P, q, A, b, cones, {**DIRECT_DEFAULTS, **opts}, early_stop)
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``svec`` for a symmetric one) or of ``t``."""
