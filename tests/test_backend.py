@@ -144,16 +144,16 @@ def test_acceptance_rule_strict_and_non_strict():
     out = _backend.Outcome("optimal", 0.0, 0.0, values={"x": 1}, family_margins={
         "theo_suff": -1e-6, "omega1": -1.0, "Q": 5e-8, "X": -1.0, "lyapQF": -1.0})
     out.block_margins = {tsf.lmis.BlockLabel("T", (0,), "T[0]>0", "theo_suff"): -1e-6}
-    _backend._certify(out, spec, margin_tol=0.0, tol=1e-7)
+    _backend._accept(out, spec, margin_tol=0.0, tol=1e-7)
     assert out.feasible and out.margin == -1e-6
     loose = _backend.Outcome("optimal", 0.0, 0.0, values={"x": 1}, family_margins={
         "theo_suff": -1e-6, "omega1": -1.0, "Q": 2e-7, "X": -1.0, "lyapQF": -1.0},
         block_margins=dict(out.block_margins))
-    _backend._certify(loose, spec, margin_tol=0.0, tol=1e-7)
+    _backend._accept(loose, spec, margin_tol=0.0, tol=1e-7)
     assert not loose.feasible and "Q margin" in loose.message
     strict = _backend.Outcome("optimal", 0.0, 0.0, values={"x": 1}, family_margins={
         "theo_suff": -1e-10, "omega1": -1.0}, block_margins=dict(out.block_margins))
-    _backend._certify(strict, spec, margin_tol=1e-9, tol=1e-7)
+    _backend._accept(strict, spec, margin_tol=1e-9, tol=1e-7)
     assert not strict.feasible and "needs < -1e-09" in strict.message
 
 

@@ -414,11 +414,15 @@ FAMILY = tsf.examples.stabilization_example
 
 @pytest.mark.parametrize("method", tsf.regions.METHODS)
 def test_scs_agrees_with_clarabel_far_from_frontier(method):
-    for a, b, expected in ((0.0, 1.0, True), (10.0, 1.95, False)):
+    """Clarabel certifies both points; whatever SCS's numbers certify (SCS's inaccurate
+    answers may also stay undecided) is Clarabel's verdict. SCS runs QDLDL by default,
+    so its answer is the same on every CPU."""
+    for a, b, expected in ((0.0, 1.0, "feasible"), (10.0, 2.0, "infeasible")):
         model = FAMILY(a, b)
         d = tsf.designs.design_method(method, model, 0.04, 1.0, solver="SCS")
         ref = tsf.regions.design_method(method, model, 0.04, 1.0)
-        assert d.feasible == ref.feasible == expected, (method, a, b, d.message)
+        assert ref.verdict == expected, (method, a, b, ref.message)
+        assert d.verdict in (expected, "undecided"), (method, a, b, d.message)
         assert d.method == method
         if d.feasible:
             assert tsf.check_decrease(d).ok

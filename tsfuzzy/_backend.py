@@ -62,14 +62,32 @@ import cvxpy as cp
 import numpy as np
 
 from . import methods as _methods
+from ._certify import (
+    CoefficientMap,
+    Coefficients,
+    evaluate,
+    farkas,
+    margins,
+    np_bmat,
+    smat,
+    variable_layout,
+)
+from ._certify import svec_index as _svec_index
 from .lmis import BlockLabel, VariableSpec
+from .results import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
 
 CLARABEL = "CLARABEL"
-#: Options given to a solver unless the caller overrides them.
+#: Options given to a solver unless the caller overrides them. SCS's own default linear
+#: solver ("auto") is MKL wherever the MKL module of the scs wheel imports, and MKL takes
+#: another code path on each CPU family; its bundled QDLDL gives the same answer on
+#: every CPU.
 SOLVER_DEFAULTS: dict[str, dict[str, Any]] = {
-    "SCS": {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 5000},
+    "SCS": {"eps_abs": 1e-6, "eps_rel": 1e-6, "max_iters": 5000, "linear_solver": "qdldl"},
 }
 CACHE_SIZE = 64
+#: A small compiled problem builds its coefficient map for the Farkas check at this
+#: many requests (a sweep), not for a single design.
+COEF_MAP_AFTER = 3
 #: Bounded-form problems with at least this many block entries (sum of the squared block
 #: sizes) are assembled directly instead of compiled by cvxpy: there cvxpy's compilation
 #: costs seconds and the re-assembly at each solve a small fraction of Clarabel's time.
@@ -254,8 +272,36 @@ class _Compiled:
                 self.direct = None
         self.auto_direct = (self.direct is not None
                             and self.direct.entries >= DIRECT_MIN_ENTRIES)
+        self._coef_lock = threading.Lock()
+        self._coef_requests = 0
+        self._coef_map: CoefficientMap | None = None
+        self._coef_map_failed = False
         if not self.auto_direct:
             self._build()
+
+    def coefficients(self, data: dict) -> Coefficients:
+        """The blocks' coefficients at ``data`` for the Farkas check.
+
+        Evaluated with numpy (``tsfuzzy._certify``); from the :data:`COEF_MAP_AFTER`-th
+        request on, a small parametric problem builds a
+        :class:`~tsfuzzy._certify.CoefficientMap` (the coefficients as an affine
+        function of the parameter data) and serves every data with the same constants
+        from it.
+        """
+        f = self.form
+        with self._coef_lock:
+            self._coef_requests += 1
+            cmap = self._coef_map
+            if (cmap is None and not self._coef_map_failed and f.parameters
+                    and not self.auto_direct and self._coef_requests >= COEF_MAP_AFTER):
+                try:
+                    cmap = self._coef_map = CoefficientMap(f.method, f.data, f.parameters,
+                                                           f.r, f.n, f.m)
+                except ValueError:
+                    self._coef_map_failed = True
+        if cmap is not None and cmap.matches(data):
+            return cmap(data, check=False)
+        return Coefficients.of_method(f.method, data, f.r, f.n, f.m)
 
     @property
     def problem(self) -> cp.Problem:
@@ -273,6 +319,7 @@ class _Compiled:
         V = _group(self.specs, self._variable)
         self.t = cp.Variable(name="t") if form.objective == "bounded" else None
         constraints = self._constraints(form.method.blocks(V, data, cp.bmat))
+        self.block_constraints = list(constraints)
         if form.objective == "bounded":
             for leaf in self.leaves:
                 constraints += [leaf <= 1, leaf >= -1]
@@ -342,8 +389,12 @@ class _Compiled:
 
     def solve(self, data: dict, solver: str, options: dict, fast: bool = True,
               direct: bool | None = None, early_stop: float | None | str = "default",
-              ) -> tuple[str, float, float, dict | None, str]:
-        """``(status, solve_time, objective, values, message)``; never raises.
+              ) -> tuple:
+        """``(status, solve_time, objective, values, message, duals, coefficients)``;
+        never raises.
+
+        ``duals`` are the multipliers of the block constraints (None if the solver gave
+        none); ``coefficients`` the direct path's assembly (None on the other paths).
 
         With Clarabel and ``fast``, the bounded form is solved through the direct
         assembly if ``direct`` (``None``: if the problem is large) and otherwise through
@@ -361,19 +412,22 @@ class _Compiled:
                     warnings.simplefilter("ignore")
                     if fast and solver == CLARABEL and direct and self.direct is not None:
                         rho = EARLY_STOP if early_stop == "default" else early_stop
-                        status, solve_time, x = self.direct.solve(data, opts, rho)
-                        return self._read(status, solve_time, x, self.direct.value)
+                        status, solve_time, x, duals, coef = self.direct.solve(data, opts,
+                                                                               rho)
+                        return self._read(status, solve_time, x, self.direct.value,
+                                          duals, coef)
                     values_in = self.parameter_values(data)
                     if fast and solver == CLARABEL and self.form.svec and self.params:
                         path = self._fast_path(values_in)
                         if path is not None:
                             rho = None if early_stop == "default" else early_stop
-                            status, solve_time, x = path.solve(values_in, opts, rho)
-                            return self._read(status, solve_time, x, path.value)
+                            status, solve_time, x, duals = path.solve(values_in, opts,
+                                                                      rho)
+                            return self._read(status, solve_time, x, path.value, duals)
                     return self._solve_cvxpy(values_in, solver, opts)
             except Exception as exc:  # noqa: BLE001 - no solver exception reaches a caller
                 return "solver_error", float("nan"), float("nan"), None, \
-                    f"the solver failed ({solver}): {type(exc).__name__}: {exc}"
+                    f"the solver failed ({solver}): {type(exc).__name__}: {exc}", None, None
 
     def _fast_path(self, values_in: dict) -> _FastPath | None:
         if self.fast is None and not self.fast_error:
@@ -394,17 +448,20 @@ class _Compiled:
         stats = self.problem.solver_stats
         solve_time = float(stats.solve_time) if stats is not None and \
             stats.solve_time is not None else float("nan")
+        duals = [c.dual_value for c in self.block_constraints]
+        if any(z is None for z in duals):
+            duals = None
         if any(leaf.value is None for leaf in self.leaves):
-            return self._read(status, solve_time, None, None)
+            return self._read(status, solve_time, None, None, duals)
         leaves = self.leaves + [self.t]
         return self._read(status, solve_time, True,
-                          lambda k, _: np.asarray(leaves[k].value, dtype=float))
+                          lambda k, _: np.asarray(leaves[k].value, dtype=float), duals)
 
-    def _read(self, status: str, solve_time: float, x: Any,
-              value: Callable | None) -> tuple:
+    def _read(self, status: str, solve_time: float, x: Any, value: Callable | None,
+              duals: list | None = None, coef: Coefficients | None = None) -> tuple:
         if x is None:
             return status, solve_time, float("nan"), None, \
-                f"the solver returned no point (status {status})"
+                f"the solver returned no point (status {status})", duals, coef
         values: dict[str, Any] = {}
         for k, spec in enumerate(self.specs):
             val = np.array(value(k, x), dtype=float)
@@ -420,10 +477,10 @@ class _Compiled:
         values = {k: (np.stack(v) if isinstance(v, list) else v) for k, v in values.items()}
         if not all(np.all(np.isfinite(v)) for v in values.values()):
             return status, solve_time, float("nan"), None, \
-                f"the solver returned NaN (status {status})"
+                f"the solver returned NaN (status {status})", duals, coef
         t_opt = float("nan") if self.form.objective != "bounded" else \
             float(np.asarray(value(len(self.specs), x)).reshape(-1)[0])
-        return status, solve_time, t_opt, values, ""
+        return status, solve_time, t_opt, values, "", duals, coef
 
 
 class _FastPath:
@@ -462,7 +519,12 @@ class _FastPath:
         self.param_size = pp.total_param_size
         self.q = np.asarray(data[cp.settings.C], dtype=float)
         self.P = sparse.csc_matrix((nvar, nvar))
-        self.cones = dims_to_solver_cones(data["dims"])
+        dims = data["dims"]
+        self.cones = dims_to_solver_cones(dims)
+        self.psd_start = int(dims.zero + dims.nonneg)
+        self.psd_sizes = [int(s) for s in dims.psd]
+        self.psd_ok = (not dims.soc and not dims.exp and not getattr(dims, "p3d", None)
+                       and len(self.psd_sizes) == len(prob.block_constraints))
         self._A = None
         self.leaves = prob.leaves + [prob.t]
         self.slices = [(pp.var_id_to_col[leaf.id], leaf.size) for leaf in self.leaves]
@@ -491,9 +553,16 @@ class _FastPath:
         return A, b
 
     def solve(self, values: dict[int, np.ndarray], opts: dict,
-              early_stop: float | None = None) -> tuple[str, float, np.ndarray | None]:
+              early_stop: float | None = None,
+              ) -> tuple[str, float, np.ndarray | None, list | None]:
+        """``(status, solve_time, x, duals)``: the block multipliers are the PSD cones of
+        Clarabel's ``z``, which cvxpy lays out after the zero and nonnegative cones in the
+        order of the block constraints (a wrong reading can only fail the Farkas check)."""
         A, b = self.data(values)
-        return _run_clarabel(self.P, self.q, A, b, self.cones, opts, early_stop)
+        status, solve_time, x, z = _run_clarabel(self.P, self.q, A, b, self.cones, opts,
+                                                 early_stop)
+        duals = _psd_duals(z, self.psd_start, self.psd_sizes) if self.psd_ok else None
+        return status, solve_time, x, duals
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``k = len(specs)``: ``t``)."""
@@ -503,85 +572,10 @@ class _FastPath:
 
 # -- direct assembly of the conic data (no cvxpy) ---------------------------------------
 
-class _Affine:
-    """A batch of matrices ``c[0] + sum_k x_k c[1 + k]``: an affine matrix of ``x``.
-
-    The block functions of :mod:`tsfuzzy.lmis` use only sums, products with constant
-    matrices and scalars, transposes and ``bmat``; on this class they yield every block's
-    coefficients exactly (``c`` has shape ``(1 + len(x), rows, cols)``).
-    """
-
-    __array_ufunc__ = None  # numpy defers to the reflected operators below
-    __slots__ = ("c",)
-
-    def __init__(self, c: np.ndarray) -> None:
-        self.c = c
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.c.shape[1:]
-
-    @property
-    def T(self) -> _Affine:
-        return _Affine(np.swapaxes(self.c, 1, 2))
-
-    def _lift(self, other: Any) -> np.ndarray:
-        if isinstance(other, _Affine):
-            return other.c
-        c = np.zeros_like(self.c[:1]) if np.isscalar(other) and other == 0 else None
-        if c is not None:
-            return c
-        c = np.zeros((1,) + np.shape(other))
-        c[0] = other
-        return c
-
-    def __add__(self, other: Any) -> _Affine:
-        o = self._lift(other)
-        if o.shape[0] == self.c.shape[0]:
-            return _Affine(self.c + o)
-        out = self.c.copy()
-        out[0] += o[0]
-        return _Affine(out)
-
-    __radd__ = __add__
-
-    def __neg__(self) -> _Affine:
-        return _Affine(-self.c)
-
-    def __sub__(self, other: Any) -> _Affine:
-        return self + (-other)
-
-    def __rsub__(self, other: Any) -> _Affine:
-        return (-self) + other
-
-    def __mul__(self, s: Any) -> _Affine:
-        return _Affine(self.c * float(s))
-
-    __rmul__ = __mul__
-
-    def __matmul__(self, M: Any) -> _Affine:
-        return _Affine(self.c @ np.asarray(M, dtype=float))
-
-    def __rmatmul__(self, M: Any) -> _Affine:
-        return _Affine(np.asarray(M, dtype=float) @ self.c)
-
-
-def _affine_bmat(rows: list[list[Any]]) -> _Affine:
-    nb = next(x.c.shape[0] for row in rows for x in row if isinstance(x, _Affine))
-
-    def lift(x: Any) -> np.ndarray:
-        if isinstance(x, _Affine):
-            return x.c
-        c = np.zeros((nb,) + np.shape(x))
-        c[0] = x
-        return c
-    return _Affine(np.concatenate([np.concatenate([lift(x) for x in row], axis=2)
-                                   for row in rows], axis=1))
-
-
 def _run_clarabel(P: Any, q: np.ndarray, A: Any, b: np.ndarray, cones: list, opts: dict,
-                  early_stop: float | None) -> tuple[str, float, np.ndarray | None]:
-    """One Clarabel run of our own data: ``(status, solve_time, x or None)``.
+                  early_stop: float | None,
+                  ) -> tuple[str, float, np.ndarray | None, np.ndarray | None]:
+    """One Clarabel run of our own data: ``(status, solve_time, x, z)`` (None if absent).
 
     ``opts`` are Clarabel's options (parsed as cvxpy does); the run is stopped by
     :func:`early_stop_rule` if ``early_stop`` is a number.
@@ -599,33 +593,22 @@ def _run_clarabel(P: Any, q: np.ndarray, A: Any, b: np.ndarray, cones: list, opt
     x = np.asarray(sol.x, dtype=float) if sol.x is not None else None
     if x is not None and (x.size != q.size or not np.all(np.isfinite(x))):
         x = None
-    return status, float(sol.solve_time), x
-
-
-@functools.lru_cache(maxsize=64)
-def _svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows, columns and weights of Clarabel's ``svec`` (upper triangle by columns,
-    off-diagonal entries times sqrt 2)."""
-    ii, jj = [], []
-    for j in range(s):
-        for i in range(j + 1):
-            ii.append(i)
-            jj.append(j)
-    ii, jj = np.array(ii), np.array(jj)
-    w = np.where(ii == jj, 1.0, np.sqrt(2.0))
-    for a in (ii, jj, w):
-        a.setflags(write=False)
-    return ii, jj, w
+    z = np.asarray(sol.z, dtype=float) if sol.z is not None else None
+    if z is not None and (z.size != b.size or not np.all(np.isfinite(z))):
+        z = None
+    return status, float(sol.solve_time), x, z
 
 
 class _Direct:
     """The bounded form's conic data assembled with numpy, solved by Clarabel directly.
 
-    Every block is evaluated once on :class:`_Affine` variables (the unit basis of the
-    decision entries), which gives its coefficients exactly; the symmetric parts, in
-    Clarabel's ``svec``, are the rows of ``A`` in ``A x + s = b``. This is the problem
-    the cvxpy path compiles (same variables, same box, same objective ``min t``), without
-    cvxpy's per-expression compilation, which dominates at scale.
+    Every block is evaluated once on affine variables (``tsfuzzy._certify.Coefficients``:
+    the unit basis of the decision entries), which gives its coefficients exactly; the
+    symmetric parts, in Clarabel's ``svec``, are the rows of ``A`` in ``A x + s = b``, with
+    ``-svec(I)`` in the column of ``t`` and the box ``|x| <= 1`` above them. This is the
+    problem the cvxpy path compiles (same variables, same box, same objective ``min t``),
+    without cvxpy's per-expression compilation, which dominates at scale. The same
+    coefficients serve the Farkas check of an infeasible answer.
     """
 
     def __init__(self, prob: _Compiled) -> None:
@@ -636,78 +619,44 @@ class _Direct:
         self._sparse = sparse
         self.form = prob.form
         self.specs = prob.specs
-        self.offsets, k = [], 0
-        for spec in self.specs:
-            rows, cols = spec.shape
-            size = rows * (rows + 1) // 2 if spec.symmetric else rows * cols
-            self.offsets.append((k, size))
-            k += size
-        self.nx = k               # entries of the decision variables; t is x[nx]
-        self.nvar = k + 1
+        self.offsets, self.nx = variable_layout(self.specs)  # t is x[nx]
+        self.nvar = self.nx + 1
         zeros = _group(self.specs, lambda spec: np.zeros(spec.shape))
         self.entries = sum(G.shape[0] ** 2 for blocks in
                            self.form.method.blocks(zeros, self.form.data, np_bmat).values()
                            for _, G in blocks)
 
-    def _variables(self) -> dict:
-        nb = self.nx + 1
-
-        where = iter(self.offsets)
-
-        def make(spec: VariableSpec) -> _Affine:  # called in the order of the specs
-            o, size = next(where)
-            rows, cols = spec.shape
-            c = np.zeros((nb, rows, cols))
-            if spec.symmetric:
-                ii, jj, _ = _svec_index(rows)
-                idx = 1 + o + np.arange(size)
-                c[idx, ii, jj] = 1.0
-                c[idx, jj, ii] = 1.0
-            else:
-                jj, ii = np.divmod(np.arange(size), rows)  # column-major
-                c[1 + o + np.arange(size), ii, jj] = 1.0
-            return _Affine(c)
-        return _group(self.specs, make)
+    def assemble(self, data: dict) -> tuple[Any, np.ndarray, list, Coefficients]:
+        """``(A, b, cones, coefficients)`` of the bounded form at ``data``."""
+        f = self.form
+        coef = Coefficients.of_method(f.method, data, f.r, f.n, f.m)
+        nx, sp = self.nx, self._sparse
+        box = sp.vstack([sp.eye(nx, self.nvar), -sp.eye(nx, self.nvar)])
+        # -t on the diagonal of every block
+        diag = np.concatenate([coef.offsets[k] + np.flatnonzero(
+            _svec_index(s)[0] == _svec_index(s)[1]) for k, s in enumerate(coef.sizes)])
+        tcol = sp.csr_matrix((-np.ones(len(diag)), (diag, np.zeros(len(diag), dtype=int))),
+                             shape=(coef.nrows, 1))
+        A = sp.vstack([box, sp.hstack([coef.A, tcol])]).tocsc()
+        b = np.concatenate([np.ones(2 * nx), -coef.b0])
+        cones = [self._clarabel.NonnegativeConeT(2 * nx)] + \
+            [self._clarabel.PSDTriangleConeT(s) for s in coef.sizes]
+        return A, b, cones, coef
 
     def data(self, data: dict) -> tuple[Any, np.ndarray, list]:
         """``(A, b, cones)`` of the bounded form at ``data``."""
-        families = self.form.method.blocks(self._variables(), data, _affine_bmat)
-        nx = self.nx
-        # the box: x <= 1 (rows 0..nx-1) and -x <= 1 (rows nx..2nx-1)
-        ar = np.arange(nx)
-        rows, cols, vals = [ar, nx + ar], [ar, ar], [np.ones(nx), -np.ones(nx)]
-        bs = [np.ones(2 * nx)]
-        cones = [self._clarabel.NonnegativeConeT(2 * nx)]
-        at = 2 * nx
-        for blocks in families.values():
-            for _, G in blocks:
-                c = G.c
-                s = c.shape[1]
-                ii, jj, w = _svec_index(s)
-                sym = 0.5 * (c[:, ii, jj] + c[:, jj, ii]) * w  # (1 + nx, s(s+1)/2)
-                var, row = np.nonzero(sym[1:])
-                rows.append(at + row)
-                cols.append(var)
-                vals.append(sym[1:][var, row])
-                diag = np.flatnonzero(ii == jj)  # -t on the diagonal
-                rows.append(at + diag)
-                cols.append(np.full(len(diag), nx))
-                vals.append(-np.ones(len(diag)))
-                bs.append(-sym[0])
-                cones.append(self._clarabel.PSDTriangleConeT(s))
-                at += len(ii)
-        A = self._sparse.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(at, self.nvar))
-        return A, np.concatenate(bs), cones
+        return self.assemble(data)[:3]
 
-    def solve(self, data: dict, opts: dict,
-              early_stop: float | None = None) -> tuple[str, float, np.ndarray | None]:
-        A, b, cones = self.data(data)
+    def solve(self, data: dict, opts: dict, early_stop: float | None = None,
+              ) -> tuple[str, float, np.ndarray | None, list | None, Coefficients]:
+        """``(status, solve_time, x, duals, coefficients)`` of one Clarabel run."""
+        A, b, cones, coef = self.assemble(data)
         q = np.zeros(self.nvar)
         q[self.nx] = 1.0
         P = self._sparse.csc_matrix((self.nvar, self.nvar))
-        return _run_clarabel(P, q, A, b, cones, {**DIRECT_DEFAULTS, **opts}, early_stop)
+        status, solve_time, x, z = _run_clarabel(P, q, A, b, cones,
+                                                 {**DIRECT_DEFAULTS, **opts}, early_stop)
+        return status, solve_time, x, _psd_duals(z, 2 * self.nx, coef.sizes), coef
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``svec`` for a symmetric one) or of ``t``."""
@@ -717,6 +666,19 @@ class _Direct:
         spec = self.specs[k]
         v = x[o:o + size]
         return v if spec.symmetric else v.reshape(spec.shape, order="F")
+
+
+def _psd_duals(z: np.ndarray | None, start: int, sizes: list[int]) -> list | None:
+    """The multipliers of consecutive PSD triangle cones of sizes ``sizes`` from ``start``
+    in Clarabel's dual vector ``z`` (None if there is none or it does not fit)."""
+    if z is None:
+        return None
+    out, at = [], start
+    for s in sizes:
+        d = s * (s + 1) // 2
+        out.append(smat(z[at:at + d], s))
+        at += d
+    return out if at == len(z) else None
 
 
 # -- the cache --------------------------------------------------------------------------
@@ -760,38 +722,6 @@ def cache_info() -> CacheInfo:
 
 # -- the numpy certificate --------------------------------------------------------------
 
-def np_bmat(rows: list[list[np.ndarray]]) -> np.ndarray:
-    """``numpy.block`` for a list of rows of 2-D arrays, without its generality (faster)."""
-    return np.concatenate([np.concatenate(row, axis=1) for row in rows], axis=0)
-
-
-def as_lists(values: dict[str, np.ndarray], specs: list[VariableSpec]) -> dict:
-    """Stacked families of variables (``T``, ``S``, ...) as lists, the others as they are."""
-    families = {s.name for s in specs if s.index is not None}
-    return {k: (list(v) if k in families else v) for k, v in values.items()}
-
-
-def margins(blocks: list[tuple[BlockLabel, np.ndarray]]) -> dict[BlockLabel, float]:
-    """Largest eigenvalue of the symmetric part of each block (one batched call per size)."""
-    by_size: dict[int, list[int]] = {}
-    mats = [np.asarray(G, dtype=float) for _, G in blocks]
-    for k, G in enumerate(mats):
-        by_size.setdefault(G.shape[0], []).append(k)
-    top = np.empty(len(mats))
-    for idx in by_size.values():
-        stack = np.stack([mats[k] for k in idx])
-        stack = 0.5 * (stack + np.transpose(stack, (0, 2, 1)))
-        top[idx] = np.linalg.eigvalsh(stack)[:, -1]
-    return {label: float(v) for (label, _), v in zip(blocks, top)}
-
-
-def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
-             m: int) -> dict[str, list]:
-    """Every block of ``method`` at numpy values, by family."""
-    V = as_lists(values, method.variables(r, n, m))
-    return method.blocks(V, data, np_bmat)
-
-
 @dataclass
 class Outcome:
     """A solved and certified condition: what every design result is made of."""
@@ -808,9 +738,11 @@ class Outcome:
     K: np.ndarray | None = None
     L: np.ndarray | None = None
     P: np.ndarray | None = None
+    verdict: str = UNDECIDED
+    infeasibility: FarkasCertificate | None = None
 
 
-def _certify(out: Outcome, method: _methods.Method, margin_tol: float, tol: float) -> None:
+def _accept(out: Outcome, method: _methods.Method, margin_tol: float, tol: float) -> None:
     """The acceptance rule: strict families ``< -margin_tol``, the others ``<= tol``."""
     strict = [f for f in out.family_margins if f in method.strict]
     out.margin = max(out.family_margins[f] for f in strict)
@@ -821,15 +753,17 @@ def _certify(out: Outcome, method: _methods.Method, margin_tol: float, tol: floa
     if out.message:
         return
     if not out.margin < -margin_tol:
-        out.message = (f"infeasible: the largest LMI eigenvalue is {out.margin:.3g} "
+        out.message = (f"not certified feasible: the largest LMI eigenvalue is "
+                       f"{out.margin:.3g} "
                        f"(block {worst_strict}) with solver status {out.status}; "
                        f"feasibility needs < {-margin_tol:g}")
     elif loose:
-        out.message = ("infeasible: " + ", ".join(
+        out.message = ("not certified feasible: " + ", ".join(
             f"{f} margin {out.family_margins[f]:.3g}" for f in loose)
             + f" > tol = {tol:g} (solver status {out.status})")
     else:
         out.feasible = True
+        out.verdict = FEASIBLE
 
 
 def _family_of(label: BlockLabel, method: _methods.Method) -> str:
@@ -856,26 +790,66 @@ def solve_and_certify(form: Formulation, solver: str, options: dict, *,
                          "global conditions only, not to Theorem 3's log det problem")
     prob = compiled(form)
     first = prob.solve(form.data, solver, opts, fast=fast, direct=direct, early_stop=rho)
-    out = _outcome(form, *first, margin_tol=margin_tol, tol=tol)
-    if out.status == STOPPED_EARLY and not out.feasible:
+    if first[0] == STOPPED_EARLY:
+        out = _outcome(form, *first, margin_tol=margin_tol, tol=tol, farkas_check=False)
+        if out.feasible:
+            return out
         again = prob.solve(form.data, solver, opts, fast=fast, direct=direct,
                            early_stop=None)
-        out = _outcome(form, *again, margin_tol=margin_tol, tol=tol)
+        out = _outcome(form, *again, margin_tol=margin_tol, tol=tol, prob=prob)
         out.solve_time += first[1]
-    return out
+        return out
+    return _outcome(form, *first, margin_tol=margin_tol, tol=tol, prob=prob)
 
 
 def _outcome(form: Formulation, status: str, solve_time: float, t_opt: float,
-             values: dict | None, message: str, *, margin_tol: float,
-             tol: float) -> Outcome:
-    """Read back, re-evaluate with numpy, recover and decide one solver answer."""
+             values: dict | None, message: str, duals: list | None = None,
+             coef: Coefficients | None = None, *, margin_tol: float, tol: float,
+             farkas_check: bool = True, prob: _Compiled | None = None) -> Outcome:
+    """Read back, re-evaluate with numpy, recover and decide one solver answer.
+
+    The verdict is ``"feasible"`` if the numbers pass :func:`_accept`; otherwise, for the
+    bounded form, ``"infeasible"`` if the multipliers pass the Farkas check
+    (``tsfuzzy._certify.farkas``), else ``"undecided"``.
+    """
     method, r, n, m = form.method, form.r, form.n, form.m
     nan_g = np.full((r, m, n), np.nan)
     out = Outcome(status, solve_time, t_opt, values or {}, message,
                   K=nan_g, L=nan_g.copy() if method.derivative_gain else np.zeros((r, m, n)),
                   P=np.full((r, n, n), np.nan))
-    if values is None:
-        return out
+    if values is not None:
+        _primal(out, form, values, margin_tol, tol)
+    if not out.feasible and farkas_check and form.objective == "bounded":
+        _infeasibility(out, form, duals, coef, prob)
+    return out
+
+
+def _infeasibility(out: Outcome, form: Formulation, duals: list | None,
+                   coef: Coefficients | None, prob: _Compiled | None = None) -> None:
+    """Run the Farkas check on the multipliers and set the verdict and message."""
+    if form.congruence is not None:  # pragma: no cover - the bounded forms have none
+        out.infeasibility = FarkasCertificate(False, "the blocks are posed scaled")
+    else:
+        if coef is None and duals is not None:
+            coef = prob.coefficients(form.data) if prob is not None else \
+                Coefficients.of_method(form.method, form.data, form.r, form.n, form.m)
+        out.infeasibility = farkas(coef, duals)
+    cert = out.infeasibility
+    if cert.certified:
+        out.verdict = INFEASIBLE
+        note = (f"certified infeasible: the solver's multipliers, projected onto the "
+                f"equations of a Farkas certificate, are positive definite (smallest "
+                f"eigenvalue {cert.min_eig:.1e} above the bound {cert.delta:.1e})")
+    else:
+        note = f"undecided: no Farkas certificate ({cert.message})"
+    out.message = f"{out.message}; {note}" if out.message else note
+
+
+def _primal(out: Outcome, form: Formulation, values: dict, margin_tol: float,
+            tol: float) -> None:
+    """Re-evaluate the blocks at ``values``, recover the gains, apply :func:`_accept`."""
+    method, r, n, m = form.method, form.r, form.n, form.m
+    nan_g = np.full((r, m, n), np.nan)
     families = evaluate(method, values, form.data, r, n, m)
     grouped = len(families) > 1
     for fam, blocks in families.items():
@@ -888,5 +862,4 @@ def _outcome(form: Formulation, status: str, solve_time: float, t_opt: float,
     except np.linalg.LinAlgError:
         out.L = nan_g.copy()
         out.message = "the returned slack matrix is singular: no gains can be recovered"
-    _certify(out, method, margin_tol, tol)
-    return out
+    _accept(out, method, margin_tol, tol)

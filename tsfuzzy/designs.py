@@ -133,7 +133,8 @@ def _solve(name: str, model: TSModel, data: dict, parameters: tuple[str, ...],
                   margin=out.margin, status=out.status, solve_time=out.solve_time,
                   wall_time=time.perf_counter() - start, objective=out.objective,
                   variables=out.values, block_margins=out.block_margins,
-                  message=out.message, alpha=alpha, vertices=vertices, model=model)
+                  message=out.message, alpha=alpha, vertices=vertices, model=model,
+                  verdict=out.verdict, infeasibility=out.infeasibility)
 
 
 def _common(model: Any, alpha: Any, margin_tol: Any) -> tuple[TSModel, float]:

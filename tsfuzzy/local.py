@@ -41,7 +41,7 @@ from . import methods as _methods
 from .lmis import Q_FORMS, X_CORNERS, check_reading, local_blocks
 from .models import TSModel
 from .polytope import derivative_vertices
-from .results import EPS, FAMILY_TOL, LocalDesign
+from .results import EPS, FAMILY_TOL, FEASIBLE, UNDECIDED, LocalDesign
 
 #: The LMI families of Theorem 3, in the order the paper lists them.
 FAMILIES = _methods.THEOREM3_FAMILIES
@@ -266,7 +266,7 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                        block_margins=out.block_margins, message=message, alpha=alpha,
                        vertices=vertices, model=model, H=H, log_det_H=log_det_H,
                        family_margins=family_margins, phi=phi, mu=mu, xbar=xbar, zeta=zeta,
-                       eps=eps, tol=tol)
+                       eps=eps, tol=tol, verdict=FEASIBLE if feasible else UNDECIDED)
 
 
 def _corner_scaling(model: TSModel, data: dict) -> dict[str, list[np.ndarray]]:

@@ -51,6 +51,7 @@ from ._validation import integer, positive_scalar, real_array
 from .certificates import check_decrease
 from .designs import Design, design_method
 from .models import TSModel
+from .results import FEASIBLE, INFEASIBLE, UNDECIDED, VERDICTS
 
 __all__ = [
     "METHODS",
@@ -81,7 +82,8 @@ class FeasibilityGrid:
     methods : tuple of str
         The methods, in the order given.
     feasible : dict of str to (na, nb) bool ndarray
-        ``feasible[method][i, j]`` is the design's ``feasible`` at ``(a[i], b[j])``.
+        ``feasible[method][i, j]`` is the design's ``feasible`` at ``(a[i], b[j])``
+        (certified feasible; False is not a proof of infeasibility, see ``verdict``).
     margin : dict of str to (na, nb) float ndarray
         The design's ``margin`` (largest LMI eigenvalue; ``nan`` if the solver returned
         nothing).
@@ -103,12 +105,17 @@ class FeasibilityGrid:
         The solver's status of each design.
     solver : str
         The cvxpy solver used (``"CLARABEL"`` by default).
+    verdict : dict of str to (na, nb) ndarray of str
+        The design's verdict at each point: ``"feasible"``, ``"infeasible"`` (a Farkas
+        certificate) or ``"undecided"``.
 
     Examples
     --------
     >>> import tsfuzzy as tsf
     >>> g = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, [0.0],
     ...                                  [1.0, 1.5], ["quadratic"])
+    >>> g.verdict["quadratic"].tolist(), g.counts("quadratic")
+    ([['feasible', 'infeasible']], {'feasible': 1, 'infeasible': 1, 'undecided': 0})
     >>> g.methods, g.feasible["quadratic"].shape, g.n_designs
     (('quadratic',), (1, 2), 2)
     >>> g.feasible["quadratic"], g.certified["quadratic"]
@@ -130,6 +137,7 @@ class FeasibilityGrid:
     wall_time: float
     status: dict[str, np.ndarray] = None
     solver: str = "CLARABEL"
+    verdict: dict[str, np.ndarray] = None
 
     def __repr__(self) -> str:
         counts = ", ".join(f"{m}={self.count(m)}" for m in self.methods)
@@ -138,6 +146,16 @@ class FeasibilityGrid:
     def count(self, method: str) -> int:
         """Number of grid points where ``method`` is feasible."""
         return int(self.feasible[_known(self, method)].sum())
+
+    def counts(self, method: str) -> dict[str, int]:
+        """Number of grid points of each verdict of ``method``, in the order of
+        :data:`tsfuzzy.results.VERDICTS`."""
+        v = self.verdict[_known(self, method)]
+        return {word: int((v == word).sum()) for word in VERDICTS}
+
+    def undecided(self, method: str) -> np.ndarray:
+        """(na, nb) bool mask of the points where ``method`` is undecided."""
+        return self.verdict[_known(self, method)] == UNDECIDED
 
     def nested(self, inner: str, outer: str) -> bool:
         """True if ``outer`` is feasible at every grid point where ``inner`` is."""
@@ -153,10 +171,14 @@ class FeasibilityGrid:
 class Frontier:
     """Result of :func:`frontier`: ``b_max(a)`` for each method.
 
-    For each method and each ``a[i]``, the bisection keeps ``b_lo[i]`` (a ``b`` at which the
-    method was found feasible) and ``b_hi[i]`` (one at which it was not), with
-    ``b_hi - b_lo <= tol``. The reported ``b_max`` is ``b_lo``: a value the method is
-    certified to reach.
+    For each method and each ``a[i]``, the bisection keeps ``b_lo[i]`` (the largest ``b``
+    at which the method was certified feasible) and ``b_hi[i]`` (the smallest ``b`` above
+    it at which it was certified infeasible by a Farkas certificate): a certified
+    bracket. Points that neither certificate decides (``"undecided"``, within a thin band
+    of the frontier) are bisected as if infeasible but never become ``b_hi``, so
+    ``b_hi - b_lo`` is at most ``tol`` unless undecided points lay inside (counted in
+    ``n_undecided``). The reported ``b_max`` is ``b_lo``: a value the method is certified
+    to reach.
 
     Attributes
     ----------
@@ -167,11 +189,18 @@ class Frontier:
         ``status == "above"`` (the frontier is at least that); ``nan`` where
         ``status == "below"``.
     b_lo, b_hi : dict of str to (na,) ndarray
-        The final bisection interval (``nan`` where it does not exist).
+        The certified bracket: last certified feasible and first certified infeasible
+        ``b`` (``nan`` where there is none).
     status : dict of str to (na,) ndarray of str
-        ``"bracketed"``: feasible at the lower end of the bracket, infeasible at the upper
-        end; ``"above"``: feasible at the upper end (the frontier is not inside the
-        bracket); ``"below"``: infeasible already at the lower end.
+        ``"bracketed"``: certified feasible at ``b_lo`` and certified infeasible at
+        ``b_hi``; ``"above"``: feasible at the upper end of ``bracket`` (the frontier is
+        not inside it); ``"below"``: not certified feasible at the lower end (its verdict
+        is in ``verdict_low``); ``"unbracketed"``: feasible at ``b_lo`` but no point above
+        it was certified infeasible.
+    n_undecided : dict of str to (na,) int ndarray
+        Undecided designs met by each bisection.
+    verdict_low : dict of str to (na,) ndarray of str
+        The verdict at the lower end of ``bracket``.
     decrease_ok : dict of str to (na,) ndarray of bool or None
         :func:`tsfuzzy.check_decrease` ``.ok`` of the design at ``b_max`` (False where
         ``b_max`` is nan; None if ``certify`` was False).
@@ -210,6 +239,8 @@ class Frontier:
     phi: Any
     n_designs: int
     wall_time: float
+    n_undecided: dict[str, np.ndarray] = None
+    verdict_low: dict[str, np.ndarray] = None
 
     def __repr__(self) -> str:
         return (f"Frontier({self.a.size} values of a, methods={self.methods}, "
@@ -286,10 +317,11 @@ def _solver_kw(solver: Any, solver_options: Any) -> dict:
 def _grid_task(task: tuple) -> tuple:
     """All ``b`` for one (method, a): feasibility, margin, and the decrease check."""
     family, method, a, bs, alpha, phi, certify, n_samples, solver = task
-    feas, marg, dec, ok, status = [], [], [], [], []
+    feas, marg, dec, ok, status, verdict = [], [], [], [], [], []
     for b in bs:
         d = design_method(method, family(a, b), alpha, phi, **solver)
         feas.append(d.feasible)
+        verdict.append(d.verdict)
         marg.append(d.margin)
         status.append(d.status)
         if certify and d.feasible:
@@ -299,35 +331,43 @@ def _grid_task(task: tuple) -> tuple:
         else:
             dec.append(np.nan)
             ok.append(False)
-    return feas, marg, dec, ok, status
+    return feas, marg, dec, ok, status, verdict
 
 
 def _bisect_task(task: tuple) -> tuple:
-    """Bisection of ``b`` for one (method, a): (b_lo, b_hi, status, decrease_ok, n)."""
+    """Bisection of ``b`` for one (method, a):
+    (b_lo, b_hi, status, decrease_ok, n, n_undecided, verdict at the lower end)."""
     family, method, a, lo, hi, tol, alpha, phi, certify, n_samples, solver = task
+    n, undecided = 0, 0
 
     def design(b: float) -> Design:
-        return design_method(method, family(a, b), alpha, phi, **solver)
+        nonlocal n, undecided
+        n += 1
+        d = design_method(method, family(a, b), alpha, phi, **solver)
+        undecided += d.verdict == UNDECIDED
+        return d
 
-    n = 1
     d_lo = design(lo)
     if not d_lo.feasible:
-        return np.nan, lo, "below", False, n
-    n += 1
+        b_hi = lo if d_lo.verdict == INFEASIBLE else np.nan
+        return np.nan, b_hi, "below", False, n, undecided, d_lo.verdict
     d_hi = design(hi)
     if d_hi.feasible:
         ok = bool(check_decrease(d_hi, n_samples=n_samples).ok) if certify else False
-        return hi, np.nan, "above", ok, n
+        return hi, np.nan, "above", ok, n, undecided, FEASIBLE
+    cert_hi = hi if d_hi.verdict == INFEASIBLE else np.nan
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
         d_mid = design(mid)
-        n += 1
         if d_mid.feasible:
             lo, d_lo = mid, d_mid
         else:
             hi = mid
+            if d_mid.verdict == INFEASIBLE:
+                cert_hi = mid
     ok = bool(check_decrease(d_lo, n_samples=n_samples).ok) if certify else False
-    return lo, hi, "bracketed", ok, n
+    status = "bracketed" if np.isfinite(cert_hi) else "unbracketed"
+    return lo, cert_hi, status, ok, n, undecided, FEASIBLE
 
 
 # -- the public functions ---------------------------------------------------------------------
@@ -409,10 +449,11 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
     tasks = [(family, m, float(ai), bs, alpha, phi, certify, int(n_samples), solver)
              for m in methods for ai in a]
     out = map_tasks(executor, _grid_task, tasks)
-    feasible, margin, certified, max_dec, status = {}, {}, {}, {}, {}
+    feasible, margin, certified, max_dec, status, verdict = {}, {}, {}, {}, {}, {}
     for k, m in enumerate(methods):
         rows = out[k * a.size:(k + 1) * a.size]
         feasible[m] = np.array([r[0] for r in rows], dtype=bool).reshape(a.size, b.size)
+        verdict[m] = np.array([r[5] for r in rows], dtype=str).reshape(a.size, b.size)
         margin[m] = np.array([r[1] for r in rows], dtype=float).reshape(a.size, b.size)
         max_dec[m] = np.array([r[2] for r in rows], dtype=float).reshape(a.size, b.size)
         certified[m] = np.array([r[3] for r in rows], dtype=bool).reshape(a.size, b.size)
@@ -422,7 +463,7 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
                            max_decrease=max_dec if certify else None, alpha=alpha, phi=phi,
                            n_designs=len(methods) * a.size * b.size,
                            wall_time=time.perf_counter() - start, status=status,
-                           solver=_backend.solver_name(solver["solver"]))
+                           solver=_backend.solver_name(solver["solver"]), verdict=verdict)
 
 
 def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
@@ -506,9 +547,11 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
     tasks = [(family, m, float(ai), lo, hi, tol, alpha, phi, certify, int(n_samples),
               solver) for m in methods for ai in a]
     out = map_tasks(executor, _bisect_task, tasks)
-    b_max, b_lo, b_hi, status, dec = {}, {}, {}, {}, {}
+    b_max, b_lo, b_hi, status, dec, undecided, v_low = {}, {}, {}, {}, {}, {}, {}
     for k, m in enumerate(methods):
         rows = out[k * a.size:(k + 1) * a.size]
+        undecided[m] = np.array([r[5] for r in rows], dtype=int)
+        v_low[m] = np.array([r[6] for r in rows], dtype=object).astype(str)
         b_lo[m] = np.array([r[0] for r in rows], dtype=float)
         b_hi[m] = np.array([r[1] for r in rows], dtype=float)
         status[m] = np.array([r[2] for r in rows], dtype=object).astype(str)
@@ -517,4 +560,5 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
     return Frontier(a=a, methods=methods, b_max=b_max, b_lo=b_lo, b_hi=b_hi, status=status,
                     decrease_ok=dec if certify else None, bracket=(lo, hi), tol=tol,
                     alpha=alpha, phi=phi, n_designs=int(sum(r[4] for r in out)),
-                    wall_time=time.perf_counter() - start)
+                    wall_time=time.perf_counter() - start, n_undecided=undecided,
+                    verdict_low=v_low)

@@ -15,7 +15,8 @@ from numpy.typing import ArrayLike
 
 from .models import TSModel
 
-__all__ = ["EPS", "FAMILY_TOL", "MARGIN_TOL", "AuditResult", "DecreaseCheck", "Design",
+__all__ = ["EPS", "FAMILY_TOL", "FEASIBLE", "INFEASIBLE", "MARGIN_TOL", "UNDECIDED",
+           "VERDICTS", "AuditResult", "DecreaseCheck", "Design", "FarkasCertificate",
            "LocalDesign"]
 
 #: A global design is feasible iff every block's largest eigenvalue is ``< -MARGIN_TOL``.
@@ -28,6 +29,69 @@ EPS = 1e-6
 FAMILY_TOL = 1e-7
 
 
+#: Verdict of a design whose numbers pass the numpy re-evaluation of every block.
+FEASIBLE = "feasible"
+#: Verdict of a design whose solver's multipliers pass the Farkas check: no decision
+#: variables satisfy the blocks.
+INFEASIBLE = "infeasible"
+#: Verdict of a design that neither certificate decides.
+UNDECIDED = "undecided"
+#: The three verdicts of a design, in this order.
+VERDICTS = (FEASIBLE, INFEASIBLE, UNDECIDED)
+
+
+@dataclass(frozen=True)
+class FarkasCertificate:
+    """Outcome of the Farkas check of an infeasibility (``tsfuzzy._certify.farkas``).
+
+    The check projects the solver's dual multipliers ``Z_k`` of the block constraints
+    onto the exact equations ``sum_k <Z_k, F_kj> = 0`` and proves every projected
+    ``Z_k`` positive semidefinite with a margin above the projection's distance and the
+    rounding of a Cholesky factorisation; the API page derives why this proves that no
+    decision variables satisfy the blocks.
+
+    Attributes
+    ----------
+    certified : bool
+        True if the check proves the blocks infeasible.
+    message : str
+        Why the check did not prove it (``""`` if it did).
+    blocks : int
+        Number of blocks whose multipliers the certificate uses (the others are zero).
+    min_eig : float
+        Smallest eigenvalue of the projected multipliers, normalised to total trace 1
+        (``nan`` if none were formed).
+    residual : float
+        ``||sum_k <Z_k, F_kj>||`` over the coordinates ``j`` after the projection.
+    delta : float
+        Bound on the distance from the projected multipliers to an exact certificate;
+        ``min_eig`` must exceed it (plus rounding).
+    dependencies : int
+        Directions of the decision coordinates that change no block (taken as exact).
+    constant : float
+        Lower bound of ``sum_k <Z_k, F_k0>`` (must be ``>= 0``; ``nan`` when the
+        blocks have no constant term, as the global designs).
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(10.0, 2.0))
+    >>> d.verdict, d.infeasibility.certified
+    ('infeasible', True)
+    >>> bool(d.infeasibility.min_eig > d.infeasibility.delta)
+    True
+    """
+
+    certified: bool
+    message: str = ""
+    blocks: int = 0
+    min_eig: float = float("nan")
+    residual: float = float("nan")
+    delta: float = float("nan")
+    dependencies: int = 0
+    constant: float = float("nan")
+
+
 @dataclass(frozen=True, eq=False)
 class Design:
     """Result of an LMI design.
@@ -38,7 +102,8 @@ class Design:
         ``"quadratic"``, ``"nullsum"``, ``"global"`` or ``"global-noL"``.
     feasible : bool
         True only if the numpy re-evaluation of every LMI block at the returned numbers
-        gives a largest eigenvalue ``margin < -margin_tol``.
+        gives a largest eigenvalue ``margin < -margin_tol`` (``verdict == "feasible"``).
+        False does not mean infeasible: see ``verdict``.
     K : (r, m, n) ndarray
         PDC gains, ``u = sum_i h_i K_i x + ...`` (NaN if the solver returned nothing).
     L : (r, m, n) ndarray
@@ -75,6 +140,15 @@ class Design:
         The derivative vertices the condition was posed on.
     model : TSModel
         The model the design was made for.
+    verdict : {"feasible", "infeasible", "undecided"}
+        ``"feasible"``: the numbers pass the numpy re-evaluation (``feasible``);
+        ``"infeasible"``: the solver's dual multipliers pass the Farkas check
+        (``infeasibility.certified``): no decision variables satisfy the blocks;
+        ``"undecided"``: neither (a point within a thin band of the frontier, an
+        inaccurate solver, a solver error). The solver's status decides nothing.
+    infeasibility : FarkasCertificate or None
+        The Farkas check of a design that is not feasible (None for a feasible one, and
+        for Theorem 3's log det form, which has no such check).
 
     Examples
     --------
@@ -105,9 +179,11 @@ class Design:
     alpha: float | None
     vertices: np.ndarray | None
     model: TSModel = field(repr=False)
+    verdict: str = UNDECIDED
+    infeasibility: FarkasCertificate | None = None
 
     def __repr__(self) -> str:
-        return (f"Design(method={self.method!r}, feasible={self.feasible}, "
+        return (f"Design(method={self.method!r}, verdict={self.verdict!r}, "
                 f"margin={self.margin:.3g}, status={self.status!r}, "
                 f"r={self.model.r}, n={self.model.n}, m={self.model.m})")
 
@@ -266,7 +342,7 @@ class LocalDesign(Design):
     tol: float = FAMILY_TOL
 
     def __repr__(self) -> str:
-        return (f"LocalDesign(method={self.method!r}, feasible={self.feasible}, "
+        return (f"LocalDesign(method={self.method!r}, verdict={self.verdict!r}, "
                 f"log_det_H={self.log_det_H:.4g}, margin={self.margin:.3g}, "
                 f"status={self.status!r})")
 

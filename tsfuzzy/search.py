@@ -42,6 +42,7 @@ from .certificates import check_decrease
 from .designs import Design
 from .local import LocalDesign, design_local
 from .models import TSModel
+from .results import INFEASIBLE, UNDECIDED
 
 __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "best_alpha", "doa_area_search", "largest_phi"]
 
@@ -594,12 +595,14 @@ class PhiSearch:
     method : str
     alpha : float
     phi_max : float
-        The largest ``phi`` found feasible (``nan`` if infeasible at the lower end, the
-        upper end if feasible there).
+        The largest ``phi`` certified feasible (``nan`` if not certified feasible at the
+        lower end, the upper end if feasible there).
     phi_hi : float
-        The smallest ``phi`` found infeasible (``nan`` if none).
+        The smallest ``phi`` above ``phi_max`` certified infeasible by a Farkas
+        certificate (``nan`` if none): ``(phi_max, phi_hi)`` is a certified bracket.
     status : str
-        ``"bracketed"``, ``"above"`` or ``"below"``, as in :class:`tsfuzzy.regions.Frontier`.
+        ``"bracketed"``, ``"above"``, ``"below"`` or ``"unbracketed"``, as in
+        :class:`tsfuzzy.regions.Frontier`.
     design : Design or None
         The design at ``phi_max`` (None if ``status == "below"``).
     all_certified : bool
@@ -607,6 +610,9 @@ class PhiSearch:
     certified : bool
         ``design`` is feasible and passed :func:`tsfuzzy.check_decrease`.
     n_designs : int
+    n_undecided : int
+        Designs of the bisection that neither certificate decided (bisected as if
+        infeasible, never taken as ``phi_hi``).
 
     Examples
     --------
@@ -628,6 +634,7 @@ class PhiSearch:
     all_certified: bool
     certified: bool
     n_designs: int
+    n_undecided: int = 0
 
 
 def largest_phi(model: TSModel, method: str, alpha: float, *,
@@ -680,24 +687,28 @@ def largest_phi(model: TSModel, method: str, alpha: float, *,
         raise ValueError(f"bracket must be (phi_low, phi_high) with 0 < phi_low < phi_high, "
                          f"got {bracket!r}")
     lo, hi = float(br[0]), float(br[1])
-    n = 0
+    n, undecided = 0, 0
     all_ok = True
 
     def design(phi: float) -> Design:
-        nonlocal n, all_ok
+        nonlocal n, all_ok, undecided
         n += 1
         d = regions.design_method(method, model, alpha, phi)
         if d.feasible and not check_decrease(d).ok:
             all_ok = False
+        undecided += d.verdict == UNDECIDED
         return d
 
     d_lo = design(lo)
     if not d_lo.feasible:
-        return PhiSearch(method, alpha, float("nan"), lo, "below", None, all_ok, False, n)
+        cert = lo if d_lo.verdict == INFEASIBLE else float("nan")
+        return PhiSearch(method, alpha, float("nan"), cert, "below", None, all_ok, False,
+                         n, undecided)
     d_hi = design(hi)
     if d_hi.feasible:
         return PhiSearch(method, alpha, hi, float("nan"), "above", d_hi, all_ok,
-                         all_ok, n)
+                         all_ok, n, undecided)
+    cert_hi = hi if d_hi.verdict == INFEASIBLE else float("nan")
     while hi / lo > 1 + rtol:
         mid = float(np.sqrt(lo * hi))
         d_mid = design(mid)
@@ -705,5 +716,8 @@ def largest_phi(model: TSModel, method: str, alpha: float, *,
             lo, d_lo = mid, d_mid
         else:
             hi = mid
+            if d_mid.verdict == INFEASIBLE:
+                cert_hi = mid
     ok = bool(d_lo.feasible and check_decrease(d_lo).ok)
-    return PhiSearch(method, alpha, lo, hi, "bracketed", d_lo, all_ok, ok, n)
+    status = "bracketed" if np.isfinite(cert_hi) else "unbracketed"
+    return PhiSearch(method, alpha, lo, cert_hi, status, d_lo, all_ok, ok, n, undecided)

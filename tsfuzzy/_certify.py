@@ -1,0 +1,645 @@
+"""The numpy certificates of a solver's answer, both ways (private; no solver imported).
+
+A design's verdict is decided here, from numbers only, never from a solver's status:
+
+* **feasible**: the LMI blocks re-evaluated with numpy at the returned decision
+  variables (:func:`evaluate`, :func:`margins`) pass the acceptance rule of
+  ``tsfuzzy._backend`` (every strict block's largest eigenvalue below ``-margin_tol``);
+* **infeasible**: a *Farkas certificate* built from the solver's dual multipliers
+  (:func:`farkas`) proves that no decision variables make the blocks negative definite;
+* **undecided**: neither.
+
+The Farkas certificate
+----------------------
+Write every block of a condition as an affine function of the decision coordinates
+``x`` (the free entries of ``T_i``, ``R``, ``S_j``, ``U_k``, ... in one vector),
+``F_k(x) = F_k0 + sum_j x_j F_kj``. The conditions of the global designs (Theorem 2 with
+and without ``L``, the null-sum baseline, the quadratic PDC) are homogeneous:
+``F_k0 = 0``. Suppose symmetric matrices ``Z_k >= 0`` satisfy
+
+1. ``sum_k <Z_k, F_kj> = 0`` for every coordinate ``j``;
+2. ``sum_k <Z_k, F_k0> >= 0``;
+3. ``Z_k != 0`` for at least one block that must hold strictly (``F_k(x) < 0``).
+
+If some ``x`` satisfied every block, then ``sum_k <Z_k, F_k(x)> = sum_k <Z_k, F_k0> +
+sum_j x_j * 0 >= 0``, yet every term is ``<= 0`` (``Z_k >= 0`` and ``F_k(x) <= 0``) and the
+term of the block of item 3 is ``< 0`` (a nonzero ``Z_k >= 0`` against ``F_k(x) < 0``): a
+contradiction, so no such ``x`` exists. (This is the easy half of the theorem of the
+alternative for LMIs; see Boyd et al., *Linear Matrix Inequalities in System and Control
+Theory*, section 2.6.1.) The bounded form the backend solves (minimise ``t`` with every
+block ``F_k(x) <= t I`` and the entries of ``x`` in ``[-1, 1]``) hands such ``Z_k`` back as
+the dual multipliers of its block constraints when ``t* = 0``: its dual asks
+``sum_k tr Z_k = 1`` and, once the box multipliers vanish, exactly item 1.
+
+A solver's multipliers satisfy item 1 only to its tolerance and item 3 only as
+"positive eigenvalues about 1e-7". The check therefore
+
+* projects the stacked ``svec(Z_k)`` onto the null space of the linear map of item 1 by
+  least squares (``z_p = z - A (A'A)^+ A' z``, ``A`` the coefficient matrix whose column
+  ``j`` holds ``svec(F_kj)`` for every ``k``), and bounds how far the exact null-space
+  point nearest ``z_p`` can be: ``delta = (||A' z_p|| + e ||A||_F ||z_p||) / (s_min - e
+  ||A||_F)``, with ``s_min`` the smallest kept singular value of ``A`` and ``e``
+  (:data:`COEF_REL_ERR`) a relative bound on the rounding of the coefficients;
+* proves every ``Z_k - delta I`` positive definite by a floating-point Cholesky
+  factorisation of ``Z_k - (delta + tau_k) I``, ``tau_k`` Rump's bound for the rounding of
+  the factorisation itself (S. M. Rump, "Verification of positive definiteness", BIT
+  46, 2006): a factorisation that runs to the end proves the matrix positive definite,
+  so the exact certificate ``Z'_k`` (within ``delta`` of ``Z_k``) is ``>= 0`` and, with the
+  normalisation ``sum_k tr Z_k = 1``, not zero;
+* bounds item 2 the same way when a constant term exists.
+
+What it assumes: the coefficients are those the numpy evaluation gives, up to the
+relative rounding :data:`COEF_REL_ERR`; and singular values of ``A`` below
+:data:`RANK_CUT` times its largest are exact dependencies among the decision
+coordinates (a direction ``x`` that changes no block, such as ``U_1 = ... = U_r`` when
+every derivative vertex sums to zero), whose equations item 1 then holds by themselves.
+Where the multipliers leave a block too close to singular (a point within a thin band
+of the frontier, where the dual optimum is itself singular), the check fails and the
+verdict is "undecided", never "infeasible".
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+
+from . import methods as _methods
+from .lmis import BlockLabel, VariableSpec
+from .results import FarkasCertificate
+
+#: Relative rounding assumed of the coefficients ``F_kj`` evaluated in floating point
+#: (products and sums of a few model entries, vertex values and ``alpha``).
+COEF_REL_ERR = 64 * np.finfo(float).eps
+#: Singular values of the coefficient map below this fraction of its largest are taken
+#: as exact dependencies among the decision coordinates. They are read from the
+#: eigenvalues of ``A'A``, which resolve ``sigma^2`` only to about ``nx u sigma_max^2``:
+#: a singular value below ``1e-6 sigma_max`` cannot be told from zero there.
+RANK_CUT = 1e-6
+#: A block whose multiplier has trace below this fraction of the largest is dropped from
+#: the support in the second attempt (its multiplier set to exactly zero).
+SUPPORT_CUT = 1e-7
+#: Coefficient matrices with at most this many entries are held dense.
+DENSE_ENTRIES = 2_000_000
+_U = np.finfo(float).eps / 2  # unit round-off
+_ETA = 2.0 ** -1074           # smallest positive subnormal
+
+
+# -- blocks at numbers ------------------------------------------------------------------
+
+def np_bmat(rows: list[list[np.ndarray]]) -> np.ndarray:
+    """``numpy.block`` for a list of rows of 2-D arrays, without its generality (faster)."""
+    return np.concatenate([np.concatenate(row, axis=1) for row in rows], axis=0)
+
+
+def as_lists(values: dict[str, np.ndarray], specs: list[VariableSpec]) -> dict:
+    """Stacked families of variables (``T``, ``S``, ...) as lists, the others as they are."""
+    families = {s.name for s in specs if s.index is not None}
+    return {k: (list(v) if k in families else v) for k, v in values.items()}
+
+
+def margins(blocks: list[tuple[BlockLabel, np.ndarray]]) -> dict[BlockLabel, float]:
+    """Largest eigenvalue of the symmetric part of each block (one batched call per size)."""
+    by_size: dict[int, list[int]] = {}
+    mats = [np.asarray(G, dtype=float) for _, G in blocks]
+    for k, G in enumerate(mats):
+        by_size.setdefault(G.shape[0], []).append(k)
+    top = np.empty(len(mats))
+    for idx in by_size.values():
+        stack = np.stack([mats[k] for k in idx])
+        stack = 0.5 * (stack + np.transpose(stack, (0, 2, 1)))
+        top[idx] = np.linalg.eigvalsh(stack)[:, -1]
+    return {label: float(v) for (label, _), v in zip(blocks, top)}
+
+
+def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
+             m: int) -> dict[str, list]:
+    """Every block of ``method`` at numpy values, by family."""
+    V = as_lists(values, method.variables(r, n, m))
+    return method.blocks(V, data, np_bmat)
+
+
+# -- blocks as affine functions of the decision coordinates -----------------------------
+
+class Affine:
+    """A batch of matrices ``c[0] + sum_k x_k c[1 + k]``: an affine matrix of ``x``.
+
+    The block functions of :mod:`tsfuzzy.lmis` use only sums, products with constant
+    matrices and scalars, transposes and ``bmat``; on this class they yield every block's
+    coefficients exactly (``c`` has shape ``(1 + len(x), rows, cols)``).
+    """
+
+    __array_ufunc__ = None  # numpy defers to the reflected operators below
+    __slots__ = ("c",)
+
+    def __init__(self, c: np.ndarray) -> None:
+        self.c = c
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.c.shape[1:]
+
+    @property
+    def T(self) -> Affine:
+        return Affine(np.swapaxes(self.c, 1, 2))
+
+    def _lift(self, other: Any) -> np.ndarray:
+        if isinstance(other, Affine):
+            return other.c
+        if np.isscalar(other) and other == 0:
+            return np.zeros_like(self.c[:1])
+        c = np.zeros((1,) + np.shape(other))
+        c[0] = other
+        return c
+
+    def __add__(self, other: Any) -> Affine:
+        o = self._lift(other)
+        if o.shape[0] == self.c.shape[0]:
+            return Affine(self.c + o)
+        out = self.c.copy()
+        out[0] += o[0]
+        return Affine(out)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Affine:
+        return Affine(-self.c)
+
+    def __sub__(self, other: Any) -> Affine:
+        return self + (-other)
+
+    def __rsub__(self, other: Any) -> Affine:
+        return (-self) + other
+
+    def __mul__(self, s: Any) -> Affine:
+        return Affine(self.c * float(s))
+
+    __rmul__ = __mul__
+
+    def __matmul__(self, M: Any) -> Affine:
+        return Affine(self.c @ np.asarray(M, dtype=float))
+
+    def __rmatmul__(self, M: Any) -> Affine:
+        return Affine(np.asarray(M, dtype=float) @ self.c)
+
+
+def affine_bmat(rows: list[list[Any]]) -> Affine:
+    """``bmat`` of :class:`Affine` blocks and constant arrays."""
+    nb = next(x.c.shape[0] for row in rows for x in row if isinstance(x, Affine))
+
+    def lift(x: Any) -> np.ndarray:
+        if isinstance(x, Affine):
+            return x.c
+        c = np.zeros((nb,) + np.shape(x))
+        c[0] = x
+        return c
+    return Affine(np.concatenate([np.concatenate([lift(x) for x in row], axis=2)
+                                  for row in rows], axis=1))
+
+
+@functools.lru_cache(maxsize=64)
+def svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows, columns and weights of ``svec`` (upper triangle by columns, off-diagonal
+    entries times sqrt 2: ``svec(X) . svec(Y) = <X, Y>``; Clarabel's convention)."""
+    ii, jj = [], []
+    for j in range(s):
+        for i in range(j + 1):
+            ii.append(i)
+            jj.append(j)
+    ii, jj = np.array(ii), np.array(jj)
+    w = np.where(ii == jj, 1.0, np.sqrt(2.0))
+    for a in (ii, jj, w):
+        a.setflags(write=False)
+    return ii, jj, w
+
+
+def smat(z: np.ndarray, s: int) -> np.ndarray:
+    """The symmetric ``s x s`` matrix whose :func:`svec_index` vector is ``z``."""
+    ii, jj, w = svec_index(s)
+    Z = np.zeros((s, s))
+    Z[ii, jj] = z / w
+    Z[jj, ii] = z / w
+    return Z
+
+
+def variable_layout(specs: list[VariableSpec]) -> tuple[list[tuple[int, int]], int]:
+    """Offset and size of each variable in the decision vector, and its length.
+
+    A symmetric ``s x s`` variable has ``s (s + 1) / 2`` coordinates (the unit matrices
+    ``E_ii`` and ``E_ij + E_ji``, upper triangle by columns), any other its entries in
+    column-major order.
+    """
+    offsets, k = [], 0
+    for spec in specs:
+        rows, cols = spec.shape
+        size = rows * (rows + 1) // 2 if spec.symmetric else rows * cols
+        offsets.append((k, size))
+        k += size
+    return offsets, k
+
+
+def _group(specs: list[VariableSpec], make: Any) -> dict:
+    V: dict[str, Any] = {}
+    for spec in specs:
+        if spec.index is None:
+            V[spec.name] = make(spec)
+        else:
+            V.setdefault(spec.name, []).append(make(spec))
+    return V
+
+
+def affine_variables(specs: list[VariableSpec]) -> dict:
+    """The decision variables as :class:`Affine` matrices of the decision vector."""
+    offsets, nx = variable_layout(specs)
+    where = iter(offsets)
+
+    def make(spec: VariableSpec) -> Affine:  # called in the order of the specs
+        o, size = next(where)
+        rows, cols = spec.shape
+        c = np.zeros((nx + 1, rows, cols))
+        if spec.symmetric:
+            ii, jj, _ = svec_index(rows)
+            idx = 1 + o + np.arange(size)
+            c[idx, ii, jj] = 1.0
+            c[idx, jj, ii] = 1.0
+        else:
+            jj, ii = np.divmod(np.arange(size), rows)  # column-major
+            c[1 + o + np.arange(size), ii, jj] = 1.0
+        return Affine(c)
+    return _group(specs, make)
+
+
+class Coefficients:
+    """Every block of a condition as ``svec`` rows of one sparse matrix.
+
+    Parameters
+    ----------
+    tensors : list of (1 + nx, s_k, s_k) ndarray
+        Block ``k`` is ``F_k(x) = c[0] + sum_j x_j c[1 + j]`` for ``c = tensors[k]`` (its
+        symmetric part is what counts).
+    strict : sequence of bool
+        Whether block ``k`` must hold strictly (``F_k(x) < 0``) or not (``<= 0``).
+    labels : list, optional
+        A name per block, for messages.
+
+    Attributes
+    ----------
+    A : (N, nx) ndarray or scipy.sparse.csr_matrix
+        Row block ``k`` holds ``svec`` of the symmetric part of ``F_kj`` in column ``j``
+        (a dense array up to :data:`DENSE_ENTRIES` entries, sparse above).
+    b0 : (N,) ndarray
+        ``svec`` of the symmetric parts of the constant terms ``F_k0``.
+    sizes : list of int
+        Block dimensions ``s_k`` (block ``k`` has ``s_k (s_k + 1) / 2`` rows).
+    strict : (nblocks,) bool ndarray
+    labels : list
+    nx : int
+        Number of decision coordinates.
+    """
+
+    def __init__(self, tensors: list[np.ndarray], strict: Any,
+                 labels: list | None = None) -> None:
+        if not tensors:
+            raise ValueError("tensors must hold at least one block")
+        self.nx = tensors[0].shape[0] - 1
+        rows, cols, vals, b0, self.sizes = [], [], [], [], []
+        at = 0
+        for c in tensors:
+            s = c.shape[1]
+            if c.shape != (self.nx + 1, s, s):
+                raise ValueError(f"every tensor must have shape (1 + nx, s, s) with "
+                                 f"nx = {self.nx}, got {c.shape}")
+            ii, jj, w = svec_index(s)
+            sym = 0.5 * (c[:, ii, jj] + c[:, jj, ii]) * w  # (1 + nx, s(s+1)/2)
+            var, row = np.nonzero(sym[1:])
+            rows.append(at + row)
+            cols.append(var)
+            vals.append(sym[1:][var, row])
+            b0.append(sym[0])
+            self.sizes.append(s)
+            at += len(ii)
+        self.nrows = at
+        rows, cols, vals = (np.concatenate(x) for x in (rows, cols, vals))
+        if at * self.nx <= DENSE_ENTRIES:  # small: numpy is faster than scipy.sparse
+            self.A = np.zeros((at, self.nx))
+            self.A[rows, cols] = vals
+        else:
+            self.A = sparse.csr_matrix((vals, (rows, cols)), shape=(at, self.nx))
+        self.b0 = np.concatenate(b0)
+        self.strict = np.array(strict, dtype=bool).reshape(-1)
+        if self.strict.size != len(tensors):
+            raise ValueError(f"strict must have one entry per block ({len(tensors)}), "
+                             f"got {self.strict.size}")
+        self.labels = list(labels) if labels is not None else list(range(len(tensors)))
+        self.offsets = np.concatenate([[0], np.cumsum([s * (s + 1) // 2
+                                                       for s in self.sizes])])
+        #: block indices by block size, and the rows of each such block
+        self.groups: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for s in sorted(set(self.sizes)):
+            idx = np.flatnonzero(np.array(self.sizes) == s)
+            d = s * (s + 1) // 2
+            self.groups[s] = (idx, self.offsets[idx][:, None] + np.arange(d))
+
+    @classmethod
+    def of_method(cls, method: _methods.Method, data: dict, r: int, n: int,
+                  m: int) -> Coefficients:
+        """The blocks of ``method`` at ``data``, in the order the backend poses them."""
+        families = method.blocks(affine_variables(method.variables(r, n, m)), data,
+                                 affine_bmat)
+        tensors, strict, labels = [], [], []
+        for fam, blocks in families.items():
+            for label, G in blocks:
+                tensors.append(G.c)
+                strict.append(fam in method.strict)
+                labels.append(label)
+        return cls(tensors, strict, labels)
+
+
+def _entries(value: Any, path: tuple = ()) -> list[tuple[tuple, tuple]]:
+    """``(path, shape)`` of every array inside ``value`` (an array, a list or a dict)."""
+    if isinstance(value, dict):
+        return [e for k in value for e in _entries(value[k], path + (k,))]
+    if isinstance(value, (list, tuple)):
+        return [e for i, v in enumerate(value) for e in _entries(v, path + (i,))]
+    return [(path, np.shape(value))]
+
+
+def _get(data: Any, path: tuple) -> Any:
+    for step in path:
+        data = data[step]
+    return data
+
+
+def _replace(data: Any, path: tuple, new: Any) -> Any:
+    """A copy of ``data`` (dicts and lists copied along ``path`` only) with ``new`` there."""
+    if not path:
+        return new
+    head, rest = path[0], path[1:]
+    if isinstance(data, dict):
+        out = dict(data)
+    else:
+        out = list(data)
+    out[head] = _replace(data[head], rest, new)
+    return out
+
+
+def _fingerprint(value: Any) -> tuple:
+    if isinstance(value, dict):
+        return tuple((k, _fingerprint(value[k])) for k in sorted(value, key=str))
+    if isinstance(value, (list, tuple)):
+        return tuple(_fingerprint(v) for v in value)
+    if value is None:
+        return (None,)
+    arr = np.asarray(value, dtype=float)
+    return (arr.shape, arr.tobytes())
+
+
+class CoefficientMap:
+    """The coefficients of a condition as an affine function of its parameter data.
+
+    The blocks of the global conditions are affine in the entries of the data the
+    backend keeps as parameters (``A``, ``B``, ``alpha A``, ``alpha B``, ``alpha``,
+    ``phi``, the vertex products): the problems are DPP. Their coefficients at new data
+    are then one matrix-vector product away: ``c(theta) = c0 + M theta``, ``M`` built by
+    evaluating :class:`Coefficients` once per parameter entry. This serves sweeps of
+    small problems, where building :class:`Coefficients` by evaluation would cost as much
+    as the solve. The map is checked against a direct evaluation when it is built, and it
+    serves only data whose other entries (constants, such as the derivative vertices)
+    are those it was built with (:meth:`matches`).
+
+    Parameters
+    ----------
+    method : Method
+    data : dict
+    parameters : tuple of str
+        The names of the data entries that are parameters.
+    r, n, m : int
+    """
+
+    def __init__(self, method: _methods.Method, data: dict, parameters: tuple[str, ...],
+                 r: int, n: int, m: int) -> None:
+        self.method, self.parameters, self.dims = method, tuple(parameters), (r, n, m)
+        self.fixed = _fingerprint({k: v for k, v in data.items() if k not in parameters})
+        self.paths = [(name,) + path for name in self.parameters
+                      for path, _ in _entries(data[name])]
+        zero = dict(data)
+        for path in self.paths:
+            zero = _replace(zero, path, np.zeros(np.shape(_get(data, path))))
+        base = Coefficients.of_method(method, zero, r, n, m)
+        if not isinstance(base.A, np.ndarray):  # noqa: TRY004 - a size, not a type
+            raise ValueError("the coefficient map is built for small problems only")
+        self.template = base
+        c0 = self._flat(base)
+        cols = []
+        for path in self.paths:
+            value = np.asarray(_get(data, path), dtype=float)
+            for idx in np.ndindex(value.shape):
+                unit = np.zeros(value.shape)
+                unit[idx] = 1.0
+                cols.append(self._flat(Coefficients.of_method(
+                    method, _replace(zero, path, unit), r, n, m)) - c0)
+        self.c0 = c0
+        self.M = np.stack(cols, axis=1) if cols else np.zeros((c0.size, 0))
+        direct = Coefficients.of_method(method, data, r, n, m)
+        if not np.allclose(self._flat(direct), self(data, check=False)._flat_values,
+                           rtol=1e-12, atol=1e-12):
+            raise ValueError("the blocks are not affine in the parameter data")
+
+    @staticmethod
+    def _flat(coef: Coefficients) -> np.ndarray:
+        return np.concatenate([np.asarray(coef.A).ravel(), coef.b0])
+
+    def matches(self, data: dict) -> bool:
+        """Whether ``data`` has the constants the map was built with."""
+        return _fingerprint({k: v for k, v in data.items()
+                             if k not in self.parameters}) == self.fixed
+
+    def __call__(self, data: dict, check: bool = True) -> Coefficients:
+        """The coefficients at ``data`` (which must :meth:`match`)."""
+        if check and not self.matches(data):
+            raise ValueError("the data's constants differ from the map's")
+        theta = np.concatenate([np.ravel(np.asarray(_get(data, p), dtype=float))
+                                for p in self.paths]) if self.paths else np.zeros(0)
+        flat = self.c0 + self.M @ theta
+        out = Coefficients.__new__(Coefficients)
+        out.__dict__.update(self.template.__dict__)
+        t = self.template
+        out.A = flat[:t.nrows * t.nx].reshape(t.nrows, t.nx)
+        out.b0 = flat[t.nrows * t.nx:]
+        out._flat_values = flat
+        return out
+
+
+# -- the Farkas certificate -------------------------------------------------------------
+
+def _undecided(message: str, **numbers: Any) -> FarkasCertificate:
+    return FarkasCertificate(certified=False, message=message, **numbers)
+
+
+def _rump_shift(Z: np.ndarray) -> np.ndarray:
+    """Shifts ``c`` (one per matrix of the stack ``Z``) such that a floating-point
+    Cholesky factorisation of ``Z - c I`` that runs to the end proves ``Z`` positive
+    definite (Rump 2006, plus the rounding of forming ``Z - c I``)."""
+    s = Z.shape[-1]
+    g = (s + 1) * _U / (1 - (s + 1) * _U)
+    diag = np.abs(np.diagonal(Z, axis1=-2, axis2=-1))
+    return (g / (1 - g)) * diag.sum(axis=-1) * 1.01 + 2 * _U * diag.max(axis=-1) \
+        + 4 * s * (2 * (s + 2) + diag.max(axis=-1)) * _ETA
+
+
+def _all_pd(Z: np.ndarray, shift: float) -> bool:
+    """True if every ``Z[k] - shift I`` of the stack is proven positive definite."""
+    c = shift + _rump_shift(Z)
+    try:
+        np.linalg.cholesky(Z - c[:, None, None] * np.eye(Z.shape[-1]))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _projection(A: Any, z: np.ndarray, rel_err: float) -> tuple[np.ndarray, dict, str]:
+    """``z`` projected onto the null space of ``A'`` and the bound ``delta`` on its
+    distance to an exact null-space point (see the module notes)."""
+    dense = isinstance(A, np.ndarray)
+    used = np.flatnonzero((np.abs(A).sum(axis=0) if dense else
+                           np.asarray(abs(A).sum(axis=0)).ravel()) > 0)
+    if not used.size:  # no block depends on the decision variables
+        return z, {"residual": 0.0, "delta": 0.0, "dependencies": 0}, ""
+    A = A[:, used] if dense else A[:, used].tocsc()
+    gram = A.T @ A
+    gram = gram if dense else gram.toarray()
+    lam, vec = np.linalg.eigh(gram)
+    keep = lam > RANK_CUT ** 2 * max(lam[-1], 0.0)
+    lam_k, vec_k = lam[keep], vec[:, keep]
+    y = vec_k @ ((vec_k.T @ (A.T @ z)) / lam_k)
+    zp = z - A @ y
+    resid = float(np.linalg.norm(A.T @ zp))
+    norm_a = float(np.linalg.norm(A)) if dense else float(np.sqrt(A.multiply(A).sum()))
+    # eigh's eigenvalues of the rounded Gram matrix are within about nx u lam_max
+    lam_low = lam_k[0] - 4 * gram.shape[0] * _U * lam[-1] if lam_k.size else 0.0
+    s_min = float(np.sqrt(lam_low)) if lam_low > 0 else 0.0
+    e = rel_err * norm_a
+    numbers = {"residual": resid, "dependencies": int((~keep).sum())}
+    if s_min - e <= 0:
+        return zp, numbers, "the coefficient map of the blocks is too ill-conditioned"
+    numbers["delta"] = (resid + e * float(np.linalg.norm(zp))) / (s_min - e) * (1 + 1e-6)
+    return zp, numbers, ""
+
+
+def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarray,
+             support: np.ndarray, rel_err: float) -> tuple[bool, dict, str]:
+    """One projection and PSD proof over the blocks of ``support``.
+
+    ``stacks[s]`` holds the multipliers of the blocks of size ``s`` (in the order of
+    ``coef.groups[s]``), ``traces`` the trace of every block's multiplier.
+    """
+    everything = bool(support.all())
+    z = np.zeros(coef.nrows)
+    rowmask = np.ones(coef.nrows, dtype=bool) if everything else \
+        np.zeros(coef.nrows, dtype=bool)
+    for s, (idx, rows) in coef.groups.items():
+        ii, jj, w = svec_index(s)
+        take = support[idx]
+        z[rows[take]] = stacks[s][take][:, ii, jj] * w
+        if not everything:
+            rowmask[rows[take]] = True
+    total = float(traces[support].sum())
+    A = coef.A if everything else coef.A[rowmask]
+    zp_s, numbers, why = _projection(A, (z if everything else z[rowmask]) / total, rel_err)
+    if why:
+        return False, numbers, why
+    if everything:
+        zp = zp_s
+    else:
+        zp = np.zeros(coef.nrows)
+        zp[rowmask] = zp_s
+    delta = numbers["delta"]
+    if not np.any(coef.strict & support):
+        return False, numbers, "the multipliers rest on non-strict blocks only"
+    # the blocks' multipliers after the projection, by block size
+    min_eig, proven = np.inf, True
+    for s, (idx, rows) in coef.groups.items():
+        take = support[idx]
+        if not take.any():
+            continue
+        ii, jj, w = svec_index(s)
+        stack = np.empty((int(take.sum()), s, s))
+        vals = zp[rows[take]] / w
+        stack[:, ii, jj] = vals
+        stack[:, jj, ii] = vals
+        min_eig = min(min_eig, float(np.linalg.eigvalsh(stack)[:, 0].min()))
+        proven = proven and _all_pd(stack, delta)
+    numbers["min_eig"] = min_eig
+    if not proven:
+        return False, numbers, (f"a projected multiplier is not proven positive "
+                                f"semidefinite (smallest eigenvalue {min_eig:.2g}, "
+                                f"needed above {delta:.2g} plus rounding)")
+    b0 = coef.b0 if everything else coef.b0[rowmask]
+    if np.any(b0 != 0):
+        lower = float(zp_s @ b0) - delta * float(np.linalg.norm(b0)) \
+            - 2 * len(b0) * _U * float(np.abs(zp_s) @ np.abs(b0))
+        numbers["constant"] = lower
+        if lower < 0:
+            return False, numbers, "the constant terms are not proven nonnegative"
+    return True, numbers, ""
+
+
+def farkas(coef: Coefficients, duals: list[Any] | None, *,
+           rel_err: float = COEF_REL_ERR) -> FarkasCertificate:
+    """Try to prove the blocks infeasible from dual multipliers (see the module notes).
+
+    Parameters
+    ----------
+    coef : Coefficients
+        The blocks as affine functions of the decision coordinates.
+    duals : list of (s_k, s_k) array_like or None
+        One multiplier per block, in the order of ``coef`` (a solver's dual values of
+        the block constraints ``F_k(x) <= t I``); ``None`` when the solver gave none.
+    rel_err : float, optional
+        Relative rounding allowed in the coefficients.
+
+    Returns
+    -------
+    FarkasCertificate
+        ``certified`` True only if the check proves infeasibility; otherwise the message
+        says why not. Never raises on bad multipliers (missing, NaN, wrong shapes).
+    """
+    if duals is None:
+        return _undecided("no dual multipliers were returned")
+    nb = len(coef.sizes)
+    if len(duals) != nb:
+        return _undecided(f"{len(duals)} dual multipliers for {nb} blocks")
+    stacks = {}
+    for s, (idx, _) in coef.groups.items():
+        mats = []
+        for k in idx:
+            Z = duals[k]
+            if Z is None:
+                return _undecided(f"no dual multiplier for block {coef.labels[k]}")
+            Z = np.asarray(Z, dtype=float)
+            if Z.shape != (s, s):
+                return _undecided(f"the multiplier of block {coef.labels[k]} has shape "
+                                  f"{Z.shape}, expected {(s, s)}")
+            mats.append(Z)
+        stack = np.stack(mats)
+        if not np.all(np.isfinite(stack)):
+            return _undecided("the dual multipliers hold NaN or infinite values")
+        stacks[s] = 0.5 * (stack + np.swapaxes(stack, 1, 2))
+    traces = np.empty(nb)
+    for s, (idx, _) in coef.groups.items():
+        traces[idx] = np.trace(stacks[s], axis1=1, axis2=2)
+    if not np.any(traces > 0) or traces.sum() <= 0:
+        return _undecided("the dual multipliers are zero or not positive semidefinite")
+    support = np.ones(nb, dtype=bool)
+    ok, numbers, why = _attempt(coef, stacks, traces, support, rel_err)
+    if not ok:
+        small = traces < SUPPORT_CUT * traces.max()
+        if small.any() and (~small).any():
+            ok2, numbers2, _ = _attempt(coef, stacks, traces, ~small, rel_err)
+            if ok2:
+                ok, numbers, why = True, numbers2, ""
+                support = ~small
+    return FarkasCertificate(certified=ok, message=why or "",
+                             blocks=int(support.sum()), **numbers)
