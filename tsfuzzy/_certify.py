@@ -428,7 +428,7 @@ class CoefficientMap:
         for path in self.paths:
             zero = _replace(zero, path, np.zeros(np.shape(_get(data, path))))
         base = Coefficients.of_method(method, zero, r, n, m)
-        if not isinstance(base.A, np.ndarray):  # noqa: TRY004 - a size, not a type
+        if base.nrows * base.nx > DENSE_ENTRIES:
             raise ValueError("the coefficient map is built for small problems only")
         self.template = base
         c0 = self._flat(base)
