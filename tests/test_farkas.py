@@ -166,8 +166,7 @@ def test_far_side_of_the_paper_frontier_is_certified_infeasible(method):
                                          **kw)
         assert out.verdict == INFEASIBLE, (kw, out.message)
         assert out.infeasibility.certified and out.infeasibility.min_eig > 0
-        assert out.message.startswith("not certified feasible") and \
-            "certified infeasible" in out.message
+        assert out.message.startswith("certified infeasible")
 
 
 @pytest.mark.parametrize("method", methods.REGION_METHODS)

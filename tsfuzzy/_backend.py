@@ -837,12 +837,12 @@ def _infeasibility(out: Outcome, form: Formulation, duals: list | None,
     cert = out.infeasibility
     if cert.certified:
         out.verdict = INFEASIBLE
-        note = (f"certified infeasible: the solver's multipliers, projected onto the "
-                f"equations of a Farkas certificate, are positive definite (smallest "
-                f"eigenvalue {cert.min_eig:.1e} above the bound {cert.delta:.1e})")
+        out.message = ("certified infeasible: the solver's multipliers, projected onto the "
+                       "equations of a Farkas certificate, are proven positive definite, so "
+                       "no decision variables satisfy the blocks (see infeasibility)")
     else:
         note = f"undecided: no Farkas certificate ({cert.message})"
-    out.message = f"{out.message}; {note}" if out.message else note
+        out.message = f"{out.message}; {note}" if out.message else note
 
 
 def _primal(out: Outcome, form: Formulation, values: dict, margin_tol: float,

@@ -78,9 +78,12 @@ COEF_REL_ERR = 64 * np.finfo(float).eps
 #: eigenvalues of ``A'A``, which resolve ``sigma^2`` only to about ``nx u sigma_max^2``:
 #: a singular value below ``1e-6 sigma_max`` cannot be told from zero there.
 RANK_CUT = 1e-6
-#: A block whose multiplier has trace below this fraction of the largest is dropped from
-#: the support in the second attempt (its multiplier set to exactly zero).
-SUPPORT_CUT = 1e-7
+#: Eigenvalues of the multipliers below this fraction of the largest (over all blocks)
+#: are taken as zero in the second attempt, on the blocks restricted to the range of their
+#: multipliers (:func:`_reduced`).
+RANK_CUT_DUAL = 1e-6
+#: The reduced coefficients ``V' F V`` carry the rounding of two more products.
+REDUCED_ERR_FACTOR = 4.0
 #: Coefficient matrices with at most this many entries are held dense.
 DENSE_ENTRIES = 2_000_000
 _U = np.finfo(float).eps / 2  # unit round-off
@@ -560,8 +563,11 @@ def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarr
         return False, numbers, "the multipliers rest on non-strict blocks only"
     # the blocks' multipliers after the projection, by block size
     min_eig, proven = np.inf, True
+    mults: list[Any] = [None] * len(coef.sizes)
     for s, (idx, rows) in coef.groups.items():
         take = support[idx]
+        for k in idx[~take]:
+            mults[k] = np.zeros((s, s))
         if not take.any():
             continue
         ii, jj, w = svec_index(s)
@@ -569,9 +575,12 @@ def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarr
         vals = zp[rows[take]] / w
         stack[:, ii, jj] = vals
         stack[:, jj, ii] = vals
+        for k, Z in zip(idx[take], stack, strict=True):
+            mults[k] = Z
         min_eig = min(min_eig, float(np.linalg.eigvalsh(stack)[:, 0].min()))
         proven = proven and _all_pd(stack, delta)
     numbers["min_eig"] = min_eig
+    numbers["multipliers"] = tuple(zip(coef.labels, mults, strict=True))
     if not proven:
         return False, numbers, (f"a projected multiplier is not proven positive "
                                 f"semidefinite (smallest eigenvalue {min_eig:.2g}, "
@@ -634,12 +643,68 @@ def farkas(coef: Coefficients, duals: list[Any] | None, *,
         return _undecided("the dual multipliers are zero or not positive semidefinite")
     support = np.ones(nb, dtype=bool)
     ok, numbers, why = _attempt(coef, stacks, traces, support, rel_err)
-    if not ok:
-        small = traces < SUPPORT_CUT * traces.max()
-        if small.any() and (~small).any():
-            ok2, numbers2, _ = _attempt(coef, stacks, traces, ~small, rel_err)
-            if ok2:
-                ok, numbers, why = True, numbers2, ""
-                support = ~small
-    return FarkasCertificate(certified=ok, message=why or "",
-                             blocks=int(support.sum()), **numbers)
+    if ok:
+        return FarkasCertificate(certified=True, blocks=nb, **numbers)
+    reduced = _reduced(coef, stacks)
+    if reduced is not None:
+        rcoef, rstacks, rtraces, bases = reduced
+        ok2, numbers2, _ = _attempt(rcoef, rstacks, rtraces, np.ones(len(bases), bool),
+                                    rel_err * REDUCED_ERR_FACTOR)
+        if ok2:
+            # the certificate in the blocks' own coordinates: Z_k = V_k W_k V_k'
+            by_label = dict(numbers2.pop("multipliers"))
+            mults = []
+            for label, s in zip(coef.labels, coef.sizes, strict=True):
+                entry = bases.get(label)
+                mults.append((label, np.zeros((s, s)) if entry is None else
+                              entry @ by_label[label] @ entry.T))
+            numbers2["multipliers"] = tuple(mults)
+            return FarkasCertificate(certified=True, blocks=len(bases), reduced=True,
+                                     **numbers2)
+    return FarkasCertificate(certified=False, message=why, blocks=nb, **numbers)
+
+
+def _reduced(coef: Coefficients, stacks: dict[int, np.ndarray]) -> tuple | None:
+    """The blocks restricted to the range of their multipliers (facial reduction).
+
+    At an optimum where the multipliers are singular (a unique, low-rank dual solution)
+    no projected ``Z_k`` can be proven positive definite. Its significant eigenvectors
+    ``V_k`` (eigenvalues above :data:`RANK_CUT_DUAL` times the largest of all blocks)
+    give the reduced blocks ``V_k' F_k(x) V_k``, which every solution of the original
+    blocks satisfies too (a congruence by a matrix of full column rank keeps a negative
+    definite matrix negative definite): a Farkas certificate of the reduced blocks, with
+    multipliers ``W_k > 0``, proves the original ones infeasible. Blocks without a
+    significant eigenvalue are left out (multiplier zero).
+    """
+    eig = {s: np.linalg.eigh(st) for s, st in stacks.items()}
+    top = max(float(lam.max()) for lam, _ in eig.values())
+    if not top > 0:
+        return None
+    tensors, strict, labels, duals, bases = [], [], [], [], {}
+    dense = isinstance(coef.A, np.ndarray)
+    for s, (idx, rows) in coef.groups.items():
+        lam, vec = eig[s]
+        ii, jj, w = svec_index(s)
+        for pos, k in enumerate(idx):
+            keep = lam[pos] > RANK_CUT_DUAL * top
+            if not keep.any():
+                continue
+            V = vec[pos][:, keep]
+            block = coef.A[rows[pos]]
+            block = block if dense else block.toarray()  # (d, nx)
+            c = np.zeros((coef.nx + 1, s, s))
+            c[0][ii, jj] = coef.b0[rows[pos]] / w
+            c[1:, ii, jj] = (block / w[:, None]).T
+            c[:, jj, ii] = c[:, ii, jj]
+            tensors.append(np.swapaxes(V, 0, 1) @ c @ V)
+            strict.append(coef.strict[k])
+            labels.append(coef.labels[k])
+            duals.append(np.diag(lam[pos][keep]))
+            bases[coef.labels[k]] = V
+    if not tensors or len(tensors) == len(coef.sizes) and all(
+            t.shape[1] == s for t, s in zip(tensors, coef.sizes, strict=True)):
+        return None  # nothing to reduce
+    rcoef = Coefficients(tensors, strict, labels)
+    rstacks = {s: np.stack([duals[k] for k in idx]) for s, (idx, _) in rcoef.groups.items()}
+    rtraces = np.array([np.trace(d) for d in duals])
+    return rcoef, rstacks, rtraces, bases

@@ -44,6 +44,9 @@ def _styles(defaults, styles, method):
 def plot_feasibility_grid(ax, grid, methods=None, styles=None):
     """Mark the grid points where each method is feasible (the paper's stabilization-region figure, chapter 4).
 
+    Points where a method is undecided (neither certified feasible nor certified
+    infeasible) are marked with an ``x`` in the method's color and labelled as such.
+
     Parameters
     ----------
     ax : matplotlib.axes.Axes
@@ -82,6 +85,15 @@ def plot_feasibility_grid(ax, grid, methods=None, styles=None):
             raise ValueError(f"method {method!r} is not in the grid; it has {grid.methods}")
         mask = grid.feasible[method]
         ax.scatter(A[mask], B[mask], **_styles(REGION_STYLES, styles, method))
+    for method in methods:  # points that neither certificate decides, if any
+        if grid.verdict is None:
+            break
+        mask = grid.verdict[method] == "undecided"
+        if mask.any():
+            style = _styles(REGION_STYLES, styles, method)
+            ax.scatter(A[mask], B[mask], marker="x", s=40, linewidths=1.2,
+                       color=style.get("color", style.get("edgecolors", "k")),
+                       label=f"{style.get('label', method)}: undecided", zorder=5)
     ax.set_xlabel("$a$")
     ax.set_ylabel("$b$")
     return ax

@@ -71,6 +71,14 @@ class FarkasCertificate:
     constant : float
         Lower bound of ``sum_k <Z_k, F_k0>`` (must be ``>= 0``; ``nan`` when the
         blocks have no constant term, as the global designs).
+    reduced : bool
+        Whether the certificate holds for the blocks restricted to the range of the
+        solver's multipliers (``V_k' F_k V_k``, see ``tsfuzzy._certify``), which is the
+        case when those multipliers are singular.
+    multipliers : tuple of (label, (s, s) ndarray)
+        The projected multipliers ``Z_k``, one per block in the order of
+        :func:`tsfuzzy.evaluate_blocks` (zero for blocks outside the support; empty if
+        no projection was made), normalised to total trace 1.
 
     Examples
     --------
@@ -90,6 +98,8 @@ class FarkasCertificate:
     delta: float = float("nan")
     dependencies: int = 0
     constant: float = float("nan")
+    reduced: bool = False
+    multipliers: tuple = field(default=(), repr=False)
 
 
 @dataclass(frozen=True, eq=False)
