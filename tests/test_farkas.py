@@ -301,3 +301,71 @@ def test_largest_phi_is_a_certified_bracket():
     assert res.status == "bracketed" and res.n_undecided >= 0
     assert tsf.design_global(model, 0.04, res.phi_hi).verdict == INFEASIBLE
     assert tsf.design_global(model, 0.04, res.phi_max).verdict == FEASIBLE
+
+
+def test_singular_multipliers_are_certified_on_the_reduced_blocks():
+    """On chapter 7's three-rule model the quadratic PDC's multipliers are singular (rank
+    one on most blocks): no projected Z_k is positive definite, but the blocks restricted
+    to the range of the multipliers have a certificate."""
+    A0, A1 = np.array([[-1.0, -3.0], [3.0, 1.0]]), np.array([[0.0, 2.0], [-2.0, 0.0]])
+    B0, B1 = np.array([[2.0], [1.0]]), np.array([[-2.0], [-3.0]])
+    model = tsf.TSModel([A0 + z * A1 for z in (-1.0, 0.0, 1.0)],
+                        [B0 + z * B1 for z in (-1.0, 0.0, 1.0)])
+    d = tsf.design_quadratic(model)
+    cert = d.infeasibility
+    assert d.verdict == INFEASIBLE and cert.reduced and cert.min_eig > cert.delta
+    # the certificate, in the blocks' coordinates, satisfies the equations: re-checked
+    # with numpy at every decision coordinate of the quadratic design
+    Z = dict(cert.multipliers)
+    r, n, m = model.r, model.n, model.m
+    directions = []
+    for i in range(n):
+        for j in range(i, n):
+            X = np.zeros((n, n))
+            X[i, j] = X[j, i] = 1.0
+            directions.append({"X": X, "M": np.zeros((r, m, n))})
+    for idx in np.ndindex(r, m, n):
+        M = np.zeros((r, m, n))
+        M[idx] = 1.0
+        directions.append({"X": np.zeros((n, n)), "M": M})
+    for v in directions:
+        total = sum(np.sum(Z[label] * G)
+                    for label, G in tsf.evaluate_blocks("quadratic", model, v))
+        assert abs(total) < 1e-9
+    assert all(np.linalg.eigvalsh(Zk).min() > -1e-12 for Zk in Z.values())
+    assert sum(np.trace(Zk) for Zk in Z.values()) > 0.5
+
+
+def test_coefficient_map_matches_direct_evaluation():
+    """The map from the parameter data to the coefficients (sweeps of small problems)
+    gives the coefficients a direct evaluation gives, and refuses other constants."""
+    rng = np.random.default_rng(3)
+    for method in methods.REGION_METHODS:
+        # the quadratic design has no alpha (its data hold alpha A_i = 0 as constants)
+        first, second = (None, None) if method == "quadratic" else (0.3, 0.7)
+        form = formulation(method, random_model(rng, 2, 2, 1), alpha=first)
+        cmap = _certify.CoefficientMap(form.method, form.data, form.parameters, 2, 2, 1)
+        other = formulation(method, random_model(rng, 2, 2, 1), alpha=second)
+        assert cmap.matches(other.data)
+        got = cmap(other.data)
+        ref = _certify.Coefficients.of_method(other.method, other.data, 2, 2, 1)
+        np.testing.assert_allclose(np.asarray(got.A), np.asarray(ref.A), atol=1e-13)
+        np.testing.assert_allclose(got.b0, ref.b0, atol=1e-13)
+    g = formulation("global", random_model(rng, 2, 2, 1))
+    cmap = _certify.CoefficientMap(g.method, g.data, g.parameters, 2, 2, 1)
+    moved = dict(g.data, vertices=2 * g.data["vertices"])  # another constant
+    assert not cmap.matches(moved)
+    with pytest.raises(ValueError, match="constants"):
+        cmap(moved)
+
+
+def test_sweeps_use_the_coefficient_map_and_keep_their_verdicts(monkeypatch):
+    """From the third design of one compiled problem on, the coefficients come from the
+    map; the verdicts are those of direct evaluation."""
+    tsf.clear_problem_cache()
+    bs = (1.9, 1.95, 2.0, 1.92, 1.97)
+    mapped = [tsf.design_global(FAMILY(10.0, b), 0.04, 1.0).verdict for b in bs]
+    monkeypatch.setattr(_backend, "COEF_MAP_AFTER", 10 ** 9)
+    tsf.clear_problem_cache()
+    direct = [tsf.design_global(FAMILY(10.0, b), 0.04, 1.0).verdict for b in bs]
+    assert mapped == direct and set(direct) == {INFEASIBLE}

@@ -40,3 +40,25 @@ def test_frontier_and_box_and_level_set_draw_on_the_ax():
     assert tsf.plots.plot_box(ax, ex.xbar) is ax
     assert tsf.plots.plot_level_set(ax, level, fill=True) is ax
     plt.close(fig)
+
+
+def test_undecided_points_are_marked(grid):
+    """A point that neither certificate decides gets an x of its own, labelled."""
+    import dataclasses
+
+    verdict = {m: v.copy() for m, v in grid.verdict.items()}
+    verdict["global"][1, 1] = "undecided"
+    feasible = {m: v.copy() for m, v in grid.feasible.items()}
+    feasible["global"][1, 1] = False
+    odd = dataclasses.replace(grid, verdict=verdict, feasible=feasible)
+    fig, ax = plt.subplots()
+    tsf.plots.plot_feasibility_grid(ax, odd)
+    labels = [t.get_text() for t in ax.legend().get_texts()]
+    legend = tsf.methods.METHODS["global"].legend
+    assert labels[-1] == f"{legend}: undecided"
+    assert ax.collections[-1].get_offsets().tolist() == [[10.0, 1.6]]
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    tsf.plots.plot_feasibility_grid(ax, grid)  # nothing undecided: no extra marks
+    assert len(ax.collections) == len(grid.methods)
+    plt.close(fig)

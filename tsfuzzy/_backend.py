@@ -11,6 +11,13 @@ one acceptance rule of the book:
   eq-lyapqf) must have it ``<= tol``;
 * the slack matrix must be invertible. The solver's status decides nothing.
 
+A bounded-form answer that fails the rule is passed, with the solver's dual multipliers of
+the block constraints, to the Farkas check of :mod:`tsfuzzy._certify` (numpy only): the
+verdict is ``"infeasible"`` if it proves that no decision variables satisfy the blocks,
+``"undecided"`` otherwise. The multipliers come from Clarabel's ``z`` on the fast and
+direct paths (the PSD cones, in the order of the blocks) and from cvxpy's
+``dual_value`` on the cvxpy path; a wrong reading can only make the check fail.
+
 Two problem forms exist. The *bounded* form (the global conditions: every block
 ``G <= t I``, every decision entry in ``[-1, 1]``, minimise ``t``; feasible iff ``t* < 0``)
 keeps the model data as ``cvxpy.Parameter`` (DPP), so one compiled problem serves every

@@ -395,7 +395,7 @@ def _fingerprint(value: Any) -> tuple:
         return tuple(_fingerprint(v) for v in value)
     if value is None:
         return (None,)
-    arr = np.asarray(value, dtype=float)
+    arr = np.asarray(value, dtype=float) + 0.0  # -0.0 and 0.0 are the same constant
     return (arr.shape, arr.tobytes())
 
 

@@ -10,8 +10,13 @@ whose optimum measures how feasible it is,
   nothing), and ``t`` is minimised. The condition is feasible iff ``t* < 0``;
 * at the returned numbers each block is re-evaluated with numpy, and the design is
   reported ``feasible`` only if the largest eigenvalue over all blocks (the ``margin``)
-  is below ``-margin_tol``. A solver exception or failure becomes a ``Design`` with
-  ``feasible=False`` and the reason in ``message``.
+  is below ``-margin_tol``;
+* a design that is not feasible is ``verdict == "infeasible"`` only if the solver's dual
+  multipliers of the block constraints pass the Farkas check of ``tsfuzzy._certify``
+  (projected onto the equations of a certificate of infeasibility, they are proven
+  positive semidefinite), and ``"undecided"`` otherwise. A solver exception or failure
+  becomes a ``Design`` with ``feasible=False``, ``verdict="undecided"`` and the reason in
+  ``message``.
 
 Large problems (at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES`` block entries, e.g.
 Theorem 2 with r = 3 rules and n = 4 states, or r = 5 and n = 2) are assembled for
@@ -27,7 +32,9 @@ tolerances (any solver accepts it); a number in (0, 1] sets the gap, and with Cl
 asks for the stop on small problems too.
 
 ``solver=`` picks any conic solver installed for cvxpy (Clarabel by default, SCS for a
-second opinion); the acceptance rule is the same for all. Problems with the same
+second opinion); both certificates are the same for all. SCS runs its bundled QDLDL
+factorisation unless ``solver_options`` choose another ``linear_solver`` (its own default,
+MKL where it is installed, takes another code path on each CPU family). Problems with the same
 structure (method, r, n, m, number of polytope vertices and which of their coordinates
 are zero, solver form) are compiled once and re-solved with new model data through
 ``cvxpy.Parameter`` (DPP); ``alpha``, the null-sum bounds ``phi`` and the vertex values
