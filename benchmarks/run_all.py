@@ -8,7 +8,8 @@ the clone's own ``tsfuzzy`` first on ``PYTHONPATH``, each study of ``STUDIES`` i
 stabilization grid serially and on two processes), ``scaling.py`` (``design_global`` as
 r and n grow, and ``derivative_vertices`` up to r = 12), ``phi_sweep.py`` (a sweep over
 ``phi`` through one compiled problem against fresh compilations), ``early_stop.py`` (the
-early stop of the direct path against full solves), ``distributed_sweep.py`` (the
+early stop of the direct path against full solves), ``farkas.py`` (what the Farkas
+certificate of infeasibility decides and costs), ``distributed_sweep.py`` (the
 same grid on a Dask LocalCluster of two workers, recorded as "distributed" and shown on
 the book's "Sweeps on a cluster" page) and ``book_build.py`` (the
 ``-W -n`` book build and the nbval suite, in that same clone). Each prints its figures as
@@ -57,6 +58,7 @@ STUDIES = (("sweep", "sweep"),
            ("scaling", "scaling"),
            ("phi_sweep", "phi_sweep"),
            ("early_stop", "early_stop"),
+           ("farkas", "farkas"),
            ("distributed", "distributed_sweep"),
            ("book_build", "book_build"))
 NAMES = tuple(name for name, _ in STUDIES)

@@ -563,11 +563,9 @@ def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarr
         return False, numbers, "the multipliers rest on non-strict blocks only"
     # the blocks' multipliers after the projection, by block size
     min_eig, proven = np.inf, True
-    mults: list[Any] = [None] * len(coef.sizes)
+    projected = {}
     for s, (idx, rows) in coef.groups.items():
         take = support[idx]
-        for k in idx[~take]:
-            mults[k] = np.zeros((s, s))
         if not take.any():
             continue
         ii, jj, w = svec_index(s)
@@ -575,12 +573,19 @@ def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarr
         vals = zp[rows[take]] / w
         stack[:, ii, jj] = vals
         stack[:, jj, ii] = vals
-        for k, Z in zip(idx[take], stack, strict=True):
-            mults[k] = Z
+        projected[s] = stack
         min_eig = min(min_eig, float(np.linalg.eigvalsh(stack)[:, 0].min()))
         proven = proven and _all_pd(stack, delta)
     numbers["min_eig"] = min_eig
-    numbers["multipliers"] = tuple(zip(coef.labels, mults, strict=True))
+    if proven:  # the certificate's multipliers, by block (zero outside the support)
+        mults: list[Any] = [None] * len(coef.sizes)
+        for s, (idx, _) in coef.groups.items():
+            take = support[idx]
+            for k in idx[~take]:
+                mults[k] = np.zeros((s, s))
+            for k, Z in zip(idx[take], projected.get(s, ()), strict=True):
+                mults[k] = Z
+        numbers["multipliers"] = tuple(zip(coef.labels, mults, strict=True))
     if not proven:
         return False, numbers, (f"a projected multiplier is not proven positive "
                                 f"semidefinite (smallest eigenvalue {min_eig:.2g}, "

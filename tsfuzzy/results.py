@@ -77,8 +77,8 @@ class FarkasCertificate:
         case when those multipliers are singular.
     multipliers : tuple of (label, (s, s) ndarray)
         The projected multipliers ``Z_k``, one per block in the order of
-        :func:`tsfuzzy.evaluate_blocks` (zero for blocks outside the support; empty if
-        no projection was made), normalised to total trace 1.
+        :func:`tsfuzzy.evaluate_blocks` (zero for blocks outside the support),
+        normalised to total trace 1; empty unless ``certified``.
 
     Examples
     --------
