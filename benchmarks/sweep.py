@@ -16,10 +16,30 @@ import time
 import numpy as np
 
 import tsfuzzy as tsf
+from tsfuzzy import _backend
 
 
 def run(points: int = 400) -> dict:
-    """Run the sweep; return its figures as a dict."""
+    """Run the sweep; return its figures as a dict.
+
+    The sweep is run twice: as a user runs it, and with the Farkas check of the designs
+    that are not feasible left out (``tsfuzzy._backend._infeasibility`` replaced by a
+    no-op), so that its share of the wall time is measured in the same run.
+    """
+    res = _sweep(points)
+    real = _backend._infeasibility
+    _backend._infeasibility = lambda *args, **kwargs: None
+    try:
+        bare = _sweep(points)
+    finally:
+        _backend._infeasibility = real
+    res.update(wall_ms_without_farkas=bare["wall_ms"],
+               clarabel_ms_without_farkas=bare["clarabel_ms"],
+               ratio_without_farkas=bare["ratio"])
+    return res
+
+
+def _sweep(points: int) -> dict:
     side = int(np.ceil(np.sqrt(points)))
     grid = [(a, b) for a in np.linspace(0, 10, side) for b in np.linspace(1, 2, side)]
 
@@ -53,6 +73,11 @@ def report(res: dict) -> None:
     print(f"wall time per design:      {res['wall_ms']:.3f} ms")
     print(f"Clarabel time per design:  {res['clarabel_ms']:.3f} ms")
     print(f"ratio wall / Clarabel:     {res['ratio']:.2f}  (target <= 1.5)")
+    if "ratio_without_farkas" in res:
+        print(f"without the Farkas check of the infeasible designs: wall "
+              f"{res['wall_ms_without_farkas']:.3f} ms, Clarabel "
+              f"{res['clarabel_ms_without_farkas']:.3f} ms, ratio "
+              f"{res['ratio_without_farkas']:.2f}")
     print(f"loop time per design (incl. model construction): {res['loop_ms']:.3f} ms")
 
 

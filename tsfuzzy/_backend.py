@@ -76,7 +76,6 @@ from ._certify import (
     farkas,
     margins,
     np_bmat,
-    smat,
     variable_layout,
 )
 from ._certify import svec_index as _svec_index
@@ -400,8 +399,10 @@ class _Compiled:
         """``(status, solve_time, objective, values, message, duals, coefficients)``;
         never raises.
 
-        ``duals`` are the multipliers of the block constraints (None if the solver gave
-        none); ``coefficients`` the direct path's assembly (None on the other paths).
+        ``duals`` are the multipliers of the block constraints: a list of matrices (cvxpy
+        path), their ``svec`` stacked in the order of the blocks (the PSD part of
+        Clarabel's dual vector), or None if the solver gave none; ``coefficients`` the
+        direct path's assembly (None on the other paths).
 
         With Clarabel and ``fast``, the bounded form is solved through the direct
         assembly if ``direct`` (``None``: if the problem is large) and otherwise through
@@ -568,7 +569,9 @@ class _FastPath:
         A, b = self.data(values)
         status, solve_time, x, z = _run_clarabel(self.P, self.q, A, b, self.cones, opts,
                                                  early_stop)
-        duals = _psd_duals(z, self.psd_start, self.psd_sizes) if self.psd_ok else None
+        # cvxpy lays out the PSD cones in the order of the block constraints, each in
+        # Clarabel's svec: the stacked svec of the block multipliers
+        duals = z[self.psd_start:] if self.psd_ok and z is not None else None
         return status, solve_time, x, duals
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
@@ -663,7 +666,10 @@ class _Direct:
         P = self._sparse.csc_matrix((self.nvar, self.nvar))
         status, solve_time, x, z = _run_clarabel(P, q, A, b, cones,
                                                  {**DIRECT_DEFAULTS, **opts}, early_stop)
-        return status, solve_time, x, _psd_duals(z, 2 * self.nx, coef.sizes), coef
+        # the PSD cones' part of Clarabel's z is the svec of the block multipliers,
+        # stacked in the rows of the coefficients
+        duals = None if z is None else z[2 * self.nx:]
+        return status, solve_time, x, duals, coef
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``svec`` for a symmetric one) or of ``t``."""
@@ -673,19 +679,6 @@ class _Direct:
         spec = self.specs[k]
         v = x[o:o + size]
         return v if spec.symmetric else v.reshape(spec.shape, order="F")
-
-
-def _psd_duals(z: np.ndarray | None, start: int, sizes: list[int]) -> list | None:
-    """The multipliers of consecutive PSD triangle cones of sizes ``sizes`` from ``start``
-    in Clarabel's dual vector ``z`` (None if there is none or it does not fit)."""
-    if z is None:
-        return None
-    out, at = [], start
-    for s in sizes:
-        d = s * (s + 1) // 2
-        out.append(smat(z[at:at + d], s))
-        at += d
-    return out if at == len(z) else None
 
 
 # -- the cache --------------------------------------------------------------------------

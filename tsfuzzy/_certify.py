@@ -344,6 +344,11 @@ class Coefficients:
             idx = np.flatnonzero(np.array(self.sizes) == s)
             d = s * (s + 1) // 2
             self.groups[s] = (idx, self.offsets[idx][:, None] + np.arange(d))
+        #: the rows that hold a diagonal entry of their block
+        self.diag = np.zeros(at, dtype=bool)
+        for k, s in enumerate(self.sizes):
+            ii, jj, _ = svec_index(s)
+            self.diag[self.offsets[k] + np.flatnonzero(ii == jj)] = True
 
     @classmethod
     def of_method(cls, method: _methods.Method, data: dict, r: int, n: int,
@@ -531,26 +536,23 @@ def _projection(A: Any, z: np.ndarray, rel_err: float) -> tuple[np.ndarray, dict
     return zp, numbers, ""
 
 
-def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarray,
+def _attempt(coef: Coefficients, z: np.ndarray, traces: np.ndarray,
              support: np.ndarray, rel_err: float) -> tuple[bool, dict, str]:
     """One projection and PSD proof over the blocks of ``support``.
 
-    ``stacks[s]`` holds the multipliers of the blocks of size ``s`` (in the order of
-    ``coef.groups[s]``), ``traces`` the trace of every block's multiplier.
+    ``z`` stacks the ``svec`` of every block's multiplier in the rows of ``coef``;
+    ``traces`` holds the trace of each.
     """
     everything = bool(support.all())
-    z = np.zeros(coef.nrows)
-    rowmask = np.ones(coef.nrows, dtype=bool) if everything else \
-        np.zeros(coef.nrows, dtype=bool)
-    for s, (idx, rows) in coef.groups.items():
-        ii, jj, w = svec_index(s)
-        take = support[idx]
-        z[rows[take]] = stacks[s][take][:, ii, jj] * w
-        if not everything:
-            rowmask[rows[take]] = True
     total = float(traces[support].sum())
-    A = coef.A if everything else coef.A[rowmask]
-    zp_s, numbers, why = _projection(A, (z if everything else z[rowmask]) / total, rel_err)
+    if everything:
+        A, zs = coef.A, z / total
+    else:
+        rowmask = np.zeros(coef.nrows, dtype=bool)
+        for idx, rows in coef.groups.values():
+            rowmask[rows[support[idx]]] = True
+        A, zs = coef.A[rowmask], z[rowmask] / total
+    zp_s, numbers, why = _projection(A, zs, rel_err)
     if why:
         return False, numbers, why
     if everything:
@@ -568,24 +570,11 @@ def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarr
         take = support[idx]
         if not take.any():
             continue
-        ii, jj, w = svec_index(s)
-        stack = np.empty((int(take.sum()), s, s))
-        vals = zp[rows[take]] / w
-        stack[:, ii, jj] = vals
-        stack[:, jj, ii] = vals
+        stack = _smat_stack(zp[rows[take]], s)
         projected[s] = stack
         min_eig = min(min_eig, float(np.linalg.eigvalsh(stack)[:, 0].min()))
         proven = proven and _all_pd(stack, delta)
     numbers["min_eig"] = min_eig
-    if proven:  # the certificate's multipliers, by block (zero outside the support)
-        mults: list[Any] = [None] * len(coef.sizes)
-        for s, (idx, _) in coef.groups.items():
-            take = support[idx]
-            for k in idx[~take]:
-                mults[k] = np.zeros((s, s))
-            for k, Z in zip(idx[take], projected.get(s, ()), strict=True):
-                mults[k] = Z
-        numbers["multipliers"] = tuple(zip(coef.labels, mults, strict=True))
     if not proven:
         return False, numbers, (f"a projected multiplier is not proven positive "
                                 f"semidefinite (smallest eigenvalue {min_eig:.2g}, "
@@ -597,10 +586,60 @@ def _attempt(coef: Coefficients, stacks: dict[int, np.ndarray], traces: np.ndarr
         numbers["constant"] = lower
         if lower < 0:
             return False, numbers, "the constant terms are not proven nonnegative"
+    # the certificate's multipliers, by block (zero outside the support)
+    mults: list[Any] = [None] * len(coef.sizes)
+    for s, (idx, _) in coef.groups.items():
+        take = support[idx]
+        for k in idx[~take]:
+            mults[k] = np.zeros((s, s))
+        for k, Z in zip(idx[take], projected.get(s, ()), strict=True):
+            mults[k] = Z
+    numbers["multipliers"] = tuple(zip(coef.labels, mults, strict=True))
     return True, numbers, ""
 
 
-def farkas(coef: Coefficients, duals: list[Any] | None, *,
+def _smat_stack(rows: np.ndarray, s: int) -> np.ndarray:
+    """The symmetric ``s x s`` matrices whose ``svec`` are the rows of ``rows``."""
+    ii, jj, w = svec_index(s)
+    stack = np.empty((rows.shape[0], s, s))
+    vals = rows / w
+    stack[:, ii, jj] = vals
+    stack[:, jj, ii] = vals
+    return stack
+
+
+def _stacked(coef: Coefficients, duals: Any) -> tuple[np.ndarray | None, str]:
+    """The multipliers as one ``svec`` vector in the rows of ``coef``, or a reason."""
+    if isinstance(duals, np.ndarray) and duals.ndim == 1:  # already stacked svec
+        if duals.shape != (coef.nrows,):
+            return None, (f"the stacked multipliers have {duals.size} entries, expected "
+                          f"{coef.nrows}")
+        z = np.asarray(duals, dtype=float)
+    else:
+        nb = len(coef.sizes)
+        if len(duals) != nb:
+            return None, f"{len(duals)} dual multipliers for {nb} blocks"
+        z = np.empty(coef.nrows)
+        for s, (idx, rows) in coef.groups.items():
+            ii, jj, w = svec_index(s)
+            mats = []
+            for k in idx:
+                Z = duals[k]
+                if Z is None:
+                    return None, f"no dual multiplier for block {coef.labels[k]}"
+                Z = np.asarray(Z, dtype=float)
+                if Z.shape != (s, s):
+                    return None, (f"the multiplier of block {coef.labels[k]} has shape "
+                                  f"{Z.shape}, expected {(s, s)}")
+                mats.append(Z)
+            stack = np.stack(mats)
+            z[rows] = 0.5 * (stack[:, ii, jj] + stack[:, jj, ii]) * w
+    if not np.all(np.isfinite(z)):
+        return None, "the dual multipliers hold NaN or infinite values"
+    return z, ""
+
+
+def farkas(coef: Coefficients, duals: Any, *,
            rel_err: float = COEF_REL_ERR) -> FarkasCertificate:
     """Try to prove the blocks infeasible from dual multipliers (see the module notes).
 
@@ -608,9 +647,10 @@ def farkas(coef: Coefficients, duals: list[Any] | None, *,
     ----------
     coef : Coefficients
         The blocks as affine functions of the decision coordinates.
-    duals : list of (s_k, s_k) array_like or None
+    duals : list of (s_k, s_k) array_like, (N,) ndarray, or None
         One multiplier per block, in the order of ``coef`` (a solver's dual values of
-        the block constraints ``F_k(x) <= t I``); ``None`` when the solver gave none.
+        the block constraints ``F_k(x) <= t I``), or their ``svec`` stacked in the rows
+        of ``coef`` (as in Clarabel's dual vector); ``None`` when the solver gave none.
     rel_err : float, optional
         Relative rounding allowed in the coefficients.
 
@@ -622,38 +662,20 @@ def farkas(coef: Coefficients, duals: list[Any] | None, *,
     """
     if duals is None:
         return _undecided("no dual multipliers were returned")
+    z, why = _stacked(coef, duals)
+    if z is None:
+        return _undecided(why)
     nb = len(coef.sizes)
-    if len(duals) != nb:
-        return _undecided(f"{len(duals)} dual multipliers for {nb} blocks")
-    stacks = {}
-    for s, (idx, _) in coef.groups.items():
-        mats = []
-        for k in idx:
-            Z = duals[k]
-            if Z is None:
-                return _undecided(f"no dual multiplier for block {coef.labels[k]}")
-            Z = np.asarray(Z, dtype=float)
-            if Z.shape != (s, s):
-                return _undecided(f"the multiplier of block {coef.labels[k]} has shape "
-                                  f"{Z.shape}, expected {(s, s)}")
-            mats.append(Z)
-        stack = np.stack(mats)
-        if not np.all(np.isfinite(stack)):
-            return _undecided("the dual multipliers hold NaN or infinite values")
-        stacks[s] = 0.5 * (stack + np.swapaxes(stack, 1, 2))
-    traces = np.empty(nb)
-    for s, (idx, _) in coef.groups.items():
-        traces[idx] = np.trace(stacks[s], axis1=1, axis2=2)
+    traces = np.add.reduceat(np.where(coef.diag, z, 0.0), coef.offsets[:-1])
     if not np.any(traces > 0) or traces.sum() <= 0:
         return _undecided("the dual multipliers are zero or not positive semidefinite")
-    support = np.ones(nb, dtype=bool)
-    ok, numbers, why = _attempt(coef, stacks, traces, support, rel_err)
+    ok, numbers, why = _attempt(coef, z, traces, np.ones(nb, dtype=bool), rel_err)
     if ok:
         return FarkasCertificate(certified=True, blocks=nb, **numbers)
-    reduced = _reduced(coef, stacks)
+    reduced = _reduced(coef, z)
     if reduced is not None:
-        rcoef, rstacks, rtraces, bases = reduced
-        ok2, numbers2, _ = _attempt(rcoef, rstacks, rtraces, np.ones(len(bases), bool),
+        rcoef, rz, rtraces, bases = reduced
+        ok2, numbers2, _ = _attempt(rcoef, rz, rtraces, np.ones(len(bases), bool),
                                     rel_err * REDUCED_ERR_FACTOR)
         if ok2:
             # the certificate in the blocks' own coordinates: Z_k = V_k W_k V_k'
@@ -669,7 +691,7 @@ def farkas(coef: Coefficients, duals: list[Any] | None, *,
     return FarkasCertificate(certified=False, message=why, blocks=nb, **numbers)
 
 
-def _reduced(coef: Coefficients, stacks: dict[int, np.ndarray]) -> tuple | None:
+def _reduced(coef: Coefficients, z: np.ndarray) -> tuple | None:
     """The blocks restricted to the range of their multipliers (facial reduction).
 
     At an optimum where the multipliers are singular (a unique, low-rank dual solution)
@@ -681,7 +703,8 @@ def _reduced(coef: Coefficients, stacks: dict[int, np.ndarray]) -> tuple | None:
     multipliers ``W_k > 0``, proves the original ones infeasible. Blocks without a
     significant eigenvalue are left out (multiplier zero).
     """
-    eig = {s: np.linalg.eigh(st) for s, st in stacks.items()}
+    eig = {s: np.linalg.eigh(_smat_stack(z[rows], s))
+           for s, (_, rows) in coef.groups.items()}
     top = max(float(lam.max()) for lam, _ in eig.values())
     if not top > 0:
         return None
@@ -710,6 +733,8 @@ def _reduced(coef: Coefficients, stacks: dict[int, np.ndarray]) -> tuple | None:
             t.shape[1] == s for t, s in zip(tensors, coef.sizes, strict=True)):
         return None  # nothing to reduce
     rcoef = Coefficients(tensors, strict, labels)
-    rstacks = {s: np.stack([duals[k] for k in idx]) for s, (idx, _) in rcoef.groups.items()}
+    rz, _ = _stacked(rcoef, duals)
+    if rz is None:  # pragma: no cover - the reduced multipliers are diagonal and finite
+        return None
     rtraces = np.array([np.trace(d) for d in duals])
-    return rcoef, rstacks, rtraces, bases
+    return rcoef, rz, rtraces, bases
