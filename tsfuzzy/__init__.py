@@ -22,7 +22,10 @@ verdicts      the verdict words of the book's claims, from their evidence
 
 Every design goes through one private backend (``tsfuzzy._backend``): one cache of
 compiled problems, one solve path (Clarabel by default, any installed cvxpy solver with
-``solver=``), one numpy certificate and acceptance rule.
+``solver=``), and one pair of numpy certificates in ``tsfuzzy._certify``, which imports no
+solver: ``"feasible"`` when the blocks re-evaluated at the returned numbers pass the
+acceptance rule, ``"infeasible"`` when the solver's dual multipliers pass a Farkas check,
+``"undecided"`` otherwise (``Design.verdict``).
 """
 
 from . import (

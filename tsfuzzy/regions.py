@@ -19,7 +19,10 @@ extra ``tsfuzzy[distributed]``); Dask pickles tasks with cloudpickle, so a lambd
 there, and each worker process compiles each problem structure once.
 
 ``solver=`` (and ``solver_options=``) run every design with another cvxpy solver (SCS
-for chapter 7's second opinion); the acceptance rule is the same numpy certificate.
+for chapter 7's second opinion); the same two numpy certificates decide every verdict.
+
+Every point records the design's verdict (``"feasible"``, ``"infeasible"`` by a Farkas
+certificate, or ``"undecided"``); a frontier is a certified bracket.
 
 The method names are those of :data:`tsfuzzy.methods.REGION_METHODS`:
 
