@@ -80,7 +80,7 @@ COEF_REL_ERR = 64 * np.finfo(float).eps
 RANK_CUT = 1e-6
 #: Eigenvalues of the multipliers below this fraction of the largest (over all blocks)
 #: are taken as zero in the second attempt, on the blocks restricted to the range of their
-#: multipliers (:func:`_reduced`).
+#: multipliers (``_reduced``).
 RANK_CUT_DUAL = 1e-6
 #: The reduced coefficients ``V' F V`` carry the rounding of two more products.
 REDUCED_ERR_FACTOR = 4.0
@@ -465,7 +465,7 @@ class CoefficientMap:
                              if k not in self.parameters}) == self.fixed
 
     def __call__(self, data: dict, check: bool = True) -> Coefficients:
-        """The coefficients at ``data`` (which must :meth:`match`)."""
+        """The coefficients at ``data`` (which must :meth:`matches`)."""
         if check and not self.matches(data):
             raise ValueError("the data's constants differ from the map's")
         theta = np.concatenate([np.ravel(np.asarray(_get(data, p), dtype=float))
