@@ -74,6 +74,7 @@ from ._certify import (
     Coefficients,
     evaluate,
     farkas,
+    group_variables,
     margins,
     np_bmat,
     variable_layout,
@@ -246,16 +247,6 @@ def _duplication(n: int) -> np.ndarray:
     return D
 
 
-def _group(specs: list[VariableSpec], make: Callable[[VariableSpec], Any]) -> dict:
-    V: dict[str, Any] = {}
-    for spec in specs:
-        if spec.index is None:
-            V[spec.name] = make(spec)
-        else:
-            V.setdefault(spec.name, []).append(make(spec))
-    return V
-
-
 # -- compiled problems ------------------------------------------------------------------
 
 class _Compiled:
@@ -322,7 +313,7 @@ class _Compiled:
         data = {k: self._parameter(k, v) if k in form.parameters else v
                 for k, v in form.data.items()}
         self.leaves: list[cp.Variable] = []
-        V = _group(self.specs, self._variable)
+        V = group_variables(self.specs, self._variable)
         self.t = cp.Variable(name="t") if form.objective == "bounded" else None
         constraints = self._constraints(form.method.blocks(V, data, cp.bmat))
         self.block_constraints = list(constraints)
@@ -631,7 +622,7 @@ class _Direct:
         self.specs = prob.specs
         self.offsets, self.nx = variable_layout(self.specs)  # t is x[nx]
         self.nvar = self.nx + 1
-        zeros = _group(self.specs, lambda spec: np.zeros(spec.shape))
+        zeros = group_variables(self.specs, lambda spec: np.zeros(spec.shape))
         self.entries = sum(G.shape[0] ** 2 for blocks in
                            self.form.method.blocks(zeros, self.form.data, np_bmat).values()
                            for _, G in blocks)

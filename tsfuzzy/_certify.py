@@ -243,7 +243,8 @@ def variable_layout(specs: list[VariableSpec]) -> tuple[list[tuple[int, int]], i
     return offsets, k
 
 
-def _group(specs: list[VariableSpec], make: Any) -> dict:
+def group_variables(specs: list[VariableSpec], make: Any) -> dict:
+    """``make(spec)`` for every variable, the indexed ones (``T_i``, ``S_j``, ...) as lists."""
     V: dict[str, Any] = {}
     for spec in specs:
         if spec.index is None:
@@ -271,7 +272,7 @@ def affine_variables(specs: list[VariableSpec]) -> dict:
             jj, ii = np.divmod(np.arange(size), rows)  # column-major
             c[1 + o + np.arange(size), ii, jj] = 1.0
         return Affine(c)
-    return _group(specs, make)
+    return group_variables(specs, make)
 
 
 class Coefficients:
