@@ -48,6 +48,13 @@ A solver's multipliers satisfy item 1 only to its tolerance and item 3 only as
   normalisation ``sum_k tr Z_k = 1``, not zero;
 * bounds item 2 the same way when a constant term exists.
 
+When this fails because the multipliers are singular (a unique, low-rank dual optimum:
+some eigenvalues of ``Z_k`` are zero up to the solver's accuracy), a second attempt
+restricts every block to the range ``V_k`` of its multiplier: any solution of the blocks
+also solves ``V_k' F_k(x) V_k < 0`` (a congruence by a matrix of full column rank), so a
+certificate of the reduced blocks, with positive definite ``W_k``, proves the original
+ones infeasible, and ``Z_k = V_k W_k V_k'`` is a certificate of theirs.
+
 What it assumes: the coefficients are those the numpy evaluation gives, up to the
 relative rounding :data:`COEF_REL_ERR`; and singular values of ``A`` below
 :data:`RANK_CUT` times its largest are exact dependencies among the decision
