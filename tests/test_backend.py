@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import _backend, methods
+from tsfuzzy import _backend, _certify, methods
 from tsfuzzy.polytope import derivative_vertices
 
 
@@ -234,13 +234,13 @@ def test_direct_assembly_is_the_posed_problem(method, seed, size):
         values.setdefault(spec.name, []).append(val)
     values = {k: (np.stack(v) if len(v) > 1 or k in ("T", "S", "U", "M") else v[0])
               for k, v in values.items()}
-    blocks = [G for fam in _backend.evaluate(form.method, values, form.data, *size).values()
+    blocks = [G for fam in _certify.evaluate(form.method, values, form.data, *size).values()
               for _, G in fam]
     assert len(cones) == 1 + len(blocks)
     at, t = 2 * nx, x[nx]
     for G in blocks:
         s = G.shape[0]
-        ii, jj, w = _backend._svec_index(s)
+        ii, jj, w = _certify.svec_index(s)
         S = t * np.eye(s) - 0.5 * (G + G.T)
         np.testing.assert_allclose(slack[at:at + len(ii)], w * S[ii, jj], atol=1e-12)
         at += len(ii)

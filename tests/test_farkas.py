@@ -369,3 +369,29 @@ def test_sweeps_use_the_coefficient_map_and_keep_their_verdicts(monkeypatch):
     tsf.clear_problem_cache()
     direct = [tsf.design_global(FAMILY(10.0, b), 0.04, 1.0).verdict for b in bs]
     assert mapped == direct and set(direct) == {INFEASIBLE}
+
+
+def test_certified_bisection_never_takes_undecided_for_infeasible():
+    """A fake condition: feasible below 1, undecided in (1, 1.1], infeasible above."""
+    from types import SimpleNamespace
+
+    from tsfuzzy._sweep import certified_bisection
+
+    def design(x):
+        v = FEASIBLE if x <= 1.0 else (UNDECIDED if x <= 1.1 else INFEASIBLE)
+        return SimpleNamespace(verdict=v, feasible=v == FEASIBLE)
+
+    res = certified_bisection(design, 0.0, 4.0, split=lambda a, b: 0.5 * (a + b),
+                              narrow=lambda a, b: b - a <= 1e-3)
+    assert res.status == "bracketed" and res.verdict_low == FEASIBLE
+    assert 1.0 - 1e-3 <= res.lo <= 1.0 and 1.1 < res.hi <= 1.25  # 1.125 here
+    assert res.undecided >= 1 and res.design.feasible
+    only_undecided = certified_bisection(design, 0.0, 1.05, split=lambda a, b: 0.5 * (a + b),
+                                         narrow=lambda a, b: b - a <= 1e-3)
+    assert only_undecided.status == "unbracketed" and np.isnan(only_undecided.hi)
+    below = certified_bisection(design, 2.0, 3.0, split=lambda a, b: 0.5 * (a + b),
+                                narrow=lambda a, b: b - a <= 1e-3)
+    assert (below.status, below.hi, below.design, below.n) == ("below", 2.0, None, 1)
+    above = certified_bisection(design, 0.0, 0.5, split=lambda a, b: 0.5 * (a + b),
+                                narrow=lambda a, b: b - a <= 1e-3)
+    assert (above.status, above.lo) == ("above", 0.5) and np.isnan(above.hi)

@@ -79,7 +79,6 @@ from ._certify import (
     np_bmat,
     variable_layout,
 )
-from ._certify import svec_index as _svec_index
 from .lmis import BlockLabel, VariableSpec
 from .results import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
 
@@ -633,9 +632,7 @@ class _Direct:
         coef = Coefficients.of_method(f.method, data, f.r, f.n, f.m)
         nx, sp = self.nx, self._sparse
         box = sp.vstack([sp.eye(nx, self.nvar), -sp.eye(nx, self.nvar)])
-        # -t on the diagonal of every block
-        diag = np.concatenate([coef.offsets[k] + np.flatnonzero(
-            _svec_index(s)[0] == _svec_index(s)[1]) for k, s in enumerate(coef.sizes)])
+        diag = np.flatnonzero(coef.diag)  # -t on the diagonal of every block
         tcol = sp.csr_matrix((-np.ones(len(diag)), (diag, np.zeros(len(diag), dtype=int))),
                              shape=(coef.nrows, 1))
         A = sp.vstack([box, sp.hstack([coef.A, tcol])]).tocsc()
@@ -722,7 +719,6 @@ class Outcome:
     objective: float
     values: dict = field(default_factory=dict)
     message: str = ""
-    feasible: bool = False
     margin: float = float("nan")
     block_margins: dict = field(default_factory=dict)
     family_margins: dict = field(default_factory=dict)
@@ -731,6 +727,11 @@ class Outcome:
     P: np.ndarray | None = None
     verdict: str = UNDECIDED
     infeasibility: FarkasCertificate | None = None
+
+    @property
+    def feasible(self) -> bool:
+        """Whether the numbers passed the acceptance rule (``verdict == "feasible"``)."""
+        return self.verdict == FEASIBLE
 
 
 def _accept(out: Outcome, method: _methods.Method, margin_tol: float, tol: float) -> None:
@@ -753,7 +754,6 @@ def _accept(out: Outcome, method: _methods.Method, margin_tol: float, tol: float
             f"{f} margin {out.family_margins[f]:.3g}" for f in loose)
             + f" > tol = {tol:g} (solver status {out.status})")
     else:
-        out.feasible = True
         out.verdict = FEASIBLE
 
 

@@ -225,15 +225,6 @@ def svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ii, jj, w
 
 
-def smat(z: np.ndarray, s: int) -> np.ndarray:
-    """The symmetric ``s x s`` matrix whose :func:`svec_index` vector is ``z``."""
-    ii, jj, w = svec_index(s)
-    Z = np.zeros((s, s))
-    Z[ii, jj] = z / w
-    Z[jj, ii] = z / w
-    return Z
-
-
 def variable_layout(specs: list[VariableSpec]) -> tuple[list[tuple[int, int]], int]:
     """Offset and size of each variable in the decision vector, and its length.
 
@@ -354,9 +345,9 @@ class Coefficients:
             self.groups[s] = (idx, self.offsets[idx][:, None] + np.arange(d))
         #: the rows that hold a diagonal entry of their block
         self.diag = np.zeros(at, dtype=bool)
-        for k, s in enumerate(self.sizes):
+        for s, (_, rows) in self.groups.items():
             ii, jj, _ = svec_index(s)
-            self.diag[self.offsets[k] + np.flatnonzero(ii == jj)] = True
+            self.diag[rows[:, ii == jj]] = True
 
     @classmethod
     def of_method(cls, method: _methods.Method, data: dict, r: int, n: int,
@@ -436,7 +427,7 @@ class CoefficientMap:
 
     def __init__(self, method: _methods.Method, data: dict, parameters: tuple[str, ...],
                  r: int, n: int, m: int) -> None:
-        self.method, self.parameters, self.dims = method, tuple(parameters), (r, n, m)
+        self.parameters = tuple(parameters)
         self.fixed = _fingerprint({k: v for k, v in data.items() if k not in parameters})
         self.paths = [(name,) + path for name in self.parameters
                       for path, _ in _entries(data[name])]
@@ -459,7 +450,7 @@ class CoefficientMap:
         self.c0 = c0
         self.M = np.stack(cols, axis=1) if cols else np.zeros((c0.size, 0))
         direct = Coefficients.of_method(method, data, r, n, m)
-        if not np.allclose(self._flat(direct), self(data, check=False)._flat_values,
+        if not np.allclose(self._flat(direct), self._flat(self(data, check=False)),
                            rtol=1e-12, atol=1e-12):
             raise ValueError("the blocks are not affine in the parameter data")
 
@@ -484,7 +475,6 @@ class CoefficientMap:
         t = self.template
         out.A = flat[:t.nrows * t.nx].reshape(t.nrows, t.nx)
         out.b0 = flat[t.nrows * t.nx:]
-        out._flat_values = flat
         return out
 
 

@@ -2,13 +2,19 @@
 
 The regions and searches split their work into picklable tasks (one per method and grid
 row, or per grid point) and map them here, serially or over any
-:class:`concurrent.futures.Executor`.
+:class:`concurrent.futures.Executor`. Their bisections (a frontier ``b_max(a)``, the
+largest ``phi``) share :func:`certified_bisection`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from concurrent.futures import Executor
+from dataclasses import dataclass
+from typing import Any
+
+from .results import FEASIBLE, INFEASIBLE, UNDECIDED
 
 
 def map_tasks(executor: Executor | None, fn: Callable, tasks: list) -> list:
@@ -16,3 +22,64 @@ def map_tasks(executor: Executor | None, fn: Callable, tasks: list) -> list:
     if executor is None:
         return [fn(t) for t in tasks]
     return list(executor.map(fn, tasks))
+
+
+@dataclass(frozen=True)
+class Bisection:
+    """Outcome of :func:`certified_bisection`.
+
+    ``status`` is ``"bracketed"`` (certified feasible at ``lo``, certified infeasible at
+    ``hi``), ``"unbracketed"`` (feasible at ``lo``, no point above it certified
+    infeasible), ``"above"`` (feasible at the upper end) or ``"below"`` (not certified
+    feasible at the lower end, whose verdict is ``verdict_low``). ``design`` is the design
+    at ``lo`` (None for ``"below"``); ``n`` counts the designs, ``undecided`` those that
+    neither certificate decided.
+    """
+
+    status: str
+    lo: float
+    hi: float
+    design: Any
+    n: int
+    undecided: int
+    verdict_low: str
+
+
+def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
+                        split: Callable[[float, float], float],
+                        narrow: Callable[[float, float], bool]) -> Bisection:
+    """Bisect a parameter between certified verdicts of ``design(value)``.
+
+    The lower end moves to every certified feasible point; the search interval shrinks
+    to every other point, but only a certified infeasible one becomes the bracket's upper
+    end, so an undecided design is never taken for infeasible. ``split(lo, hi)`` is the
+    next point, ``narrow(lo, hi)`` ends the search.
+    """
+    n = undecided = 0
+
+    def run(value: float) -> Any:
+        nonlocal n, undecided
+        n += 1
+        d = design(value)
+        undecided += d.verdict == UNDECIDED
+        return d
+
+    d_lo = run(lo)
+    if not d_lo.feasible:
+        below = lo if d_lo.verdict == INFEASIBLE else math.nan
+        return Bisection("below", math.nan, below, None, n, undecided, d_lo.verdict)
+    d_hi = run(hi)
+    if d_hi.feasible:
+        return Bisection("above", hi, math.nan, d_hi, n, undecided, FEASIBLE)
+    cert_hi = hi if d_hi.verdict == INFEASIBLE else math.nan
+    while not narrow(lo, hi):
+        mid = split(lo, hi)
+        d_mid = run(mid)
+        if d_mid.feasible:
+            lo, d_lo = mid, d_mid
+        else:
+            hi = mid
+            if d_mid.verdict == INFEASIBLE:
+                cert_hi = mid
+    status = "bracketed" if math.isfinite(cert_hi) else "unbracketed"
+    return Bisection(status, lo, cert_hi, d_lo, n, undecided, FEASIBLE)

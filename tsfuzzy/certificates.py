@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _backend, _validation, lmis
+from . import _backend, _certify, _validation, lmis
 from . import methods as _methods
 from .doa import level_set
 from .models import TSModel, blend
@@ -88,7 +88,7 @@ def evaluate_blocks(method: str, model: TSModel, variables: dict[str, np.ndarray
     model = _validation.check_model(model)
     data = _backend.model_data(model, alpha)
     data.update(vertices=vertices, phi=phi)
-    blocks = _backend.evaluate(spec, variables, data, model.r, model.n, model.m)
+    blocks = _certify.evaluate(spec, variables, data, model.r, model.n, model.m)
     return blocks[method]
 
 
@@ -140,7 +140,7 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     q_form, x_corner = lmis.check_reading(q_form, x_corner)
     data = dict(_backend.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                 vertices=derivative_vertices(-phi, phi), q_form=q_form, x_corner=x_corner)
-    out = _backend.evaluate(spec, variables, data, model.r, model.n, model.m)
+    out = _certify.evaluate(spec, variables, data, model.r, model.n, model.m)
     return {f: out[f] for f in FAMILIES}
 
 
@@ -227,8 +227,8 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
                              vertices, np.block, q_form=q_form, x_corner=x_corner)
     keys = ["omega1", "Q"] + (["X"] if has_l else [])
     if by_block:
-        return {f: _backend.margins(fams[f]) for f in keys}
-    return {f: max(_backend.margins(fams[f]).values()) for f in keys}
+        return {f: _certify.margins(fams[f]) for f in keys}
+    return {f: max(_certify.margins(fams[f]).values()) for f in keys}
 
 
 

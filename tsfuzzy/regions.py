@@ -49,12 +49,12 @@ from numpy.typing import ArrayLike
 
 from . import _backend, _validation
 from . import methods as _methods
-from ._sweep import map_tasks
+from ._sweep import certified_bisection, map_tasks
 from ._validation import integer, positive_scalar, real_array
 from .certificates import check_decrease
-from .designs import Design, design_method
+from .designs import design_method
 from .models import TSModel
-from .results import FEASIBLE, INFEASIBLE, UNDECIDED, VERDICTS
+from .results import UNDECIDED, VERDICTS
 
 __all__ = [
     "METHODS",
@@ -341,36 +341,12 @@ def _bisect_task(task: tuple) -> tuple:
     """Bisection of ``b`` for one (method, a):
     (b_lo, b_hi, status, decrease_ok, n, n_undecided, verdict at the lower end)."""
     family, method, a, lo, hi, tol, alpha, phi, certify, n_samples, solver = task
-    n, undecided = 0, 0
-
-    def design(b: float) -> Design:
-        nonlocal n, undecided
-        n += 1
-        d = design_method(method, family(a, b), alpha, phi, **solver)
-        undecided += d.verdict == UNDECIDED
-        return d
-
-    d_lo = design(lo)
-    if not d_lo.feasible:
-        b_hi = lo if d_lo.verdict == INFEASIBLE else np.nan
-        return np.nan, b_hi, "below", False, n, undecided, d_lo.verdict
-    d_hi = design(hi)
-    if d_hi.feasible:
-        ok = bool(check_decrease(d_hi, n_samples=n_samples).ok) if certify else False
-        return hi, np.nan, "above", ok, n, undecided, FEASIBLE
-    cert_hi = hi if d_hi.verdict == INFEASIBLE else np.nan
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        d_mid = design(mid)
-        if d_mid.feasible:
-            lo, d_lo = mid, d_mid
-        else:
-            hi = mid
-            if d_mid.verdict == INFEASIBLE:
-                cert_hi = mid
-    ok = bool(check_decrease(d_lo, n_samples=n_samples).ok) if certify else False
-    status = "bracketed" if np.isfinite(cert_hi) else "unbracketed"
-    return lo, cert_hi, status, ok, n, undecided, FEASIBLE
+    res = certified_bisection(
+        lambda b: design_method(method, family(a, b), alpha, phi, **solver), lo, hi,
+        split=lambda x, y: 0.5 * (x + y), narrow=lambda x, y: y - x <= tol)
+    ok = bool(certify and res.design is not None
+              and check_decrease(res.design, n_samples=n_samples).ok)
+    return res.lo, res.hi, res.status, ok, res.n, res.undecided, res.verdict_low
 
 
 # -- the public functions ---------------------------------------------------------------------

@@ -36,13 +36,12 @@ from scipy import optimize
 
 from . import _validation, certificates, doa, regions
 from . import methods as _methods
-from ._sweep import map_tasks
+from ._sweep import certified_bisection, map_tasks
 from ._validation import positive_scalar, real_array
 from .certificates import check_decrease
 from .designs import Design
 from .local import LocalDesign, design_local
 from .models import TSModel
-from .results import INFEASIBLE, UNDECIDED
 
 __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "best_alpha", "doa_area_search", "largest_phi"]
 
@@ -687,37 +686,22 @@ def largest_phi(model: TSModel, method: str, alpha: float, *,
         raise ValueError(f"bracket must be (phi_low, phi_high) with 0 < phi_low < phi_high, "
                          f"got {bracket!r}")
     lo, hi = float(br[0]), float(br[1])
-    n, undecided = 0, 0
     all_ok = True
 
     def design(phi: float) -> Design:
-        nonlocal n, all_ok, undecided
-        n += 1
+        nonlocal all_ok
         d = regions.design_method(method, model, alpha, phi)
         if d.feasible and not check_decrease(d).ok:
             all_ok = False
-        undecided += d.verdict == UNDECIDED
         return d
 
-    d_lo = design(lo)
-    if not d_lo.feasible:
-        cert = lo if d_lo.verdict == INFEASIBLE else float("nan")
-        return PhiSearch(method, alpha, float("nan"), cert, "below", None, all_ok, False,
-                         n, undecided)
-    d_hi = design(hi)
-    if d_hi.feasible:
-        return PhiSearch(method, alpha, hi, float("nan"), "above", d_hi, all_ok,
-                         all_ok, n, undecided)
-    cert_hi = hi if d_hi.verdict == INFEASIBLE else float("nan")
-    while hi / lo > 1 + rtol:
-        mid = float(np.sqrt(lo * hi))
-        d_mid = design(mid)
-        if d_mid.feasible:
-            lo, d_lo = mid, d_mid
-        else:
-            hi = mid
-            if d_mid.verdict == INFEASIBLE:
-                cert_hi = mid
-    ok = bool(d_lo.feasible and check_decrease(d_lo).ok)
-    status = "bracketed" if np.isfinite(cert_hi) else "unbracketed"
-    return PhiSearch(method, alpha, lo, cert_hi, status, d_lo, all_ok, ok, n, undecided)
+    res = certified_bisection(design, lo, hi, split=lambda x, y: float(np.sqrt(x * y)),
+                              narrow=lambda x, y: y / x <= 1 + rtol)
+    if res.status == "below":
+        certified = False
+    elif res.status == "above":
+        certified = all_ok
+    else:
+        certified = bool(check_decrease(res.design).ok)
+    return PhiSearch(method, alpha, res.lo, res.hi, res.status, res.design, all_ok,
+                     certified, res.n, res.undecided)
