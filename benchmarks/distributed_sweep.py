@@ -67,7 +67,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
 
     tsf.clear_problem_cache()
     t0, c0 = time.perf_counter(), time.process_time()
-    serial = regions.feasibility_grid(family, a, b, regions.METHODS, **kw)
+    serial = regions.feasibility_grid(family, a, b, tsf.methods.REGION_METHODS, **kw)
     serial_s, serial_cpu = time.perf_counter() - t0, time.process_time() - c0
     serial_compiles = tsf.problem_cache_info().misses
 
@@ -80,7 +80,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
         start_s = time.perf_counter() - t0
         cpu0 = client.run(time.process_time)
         t0 = time.perf_counter()
-        dist = regions.feasibility_grid(family, a, b, regions.METHODS,
+        dist = regions.feasibility_grid(family, a, b, tsf.methods.REGION_METHODS,
                                         executor=client.get_executor(), **kw)
         dist_s = time.perf_counter() - t0
         cpu1 = client.run(time.process_time)
@@ -91,14 +91,14 @@ def run(side: int = 21, workers: int = 2) -> dict:
     equal = _same(serial.feasible, dist.feasible) and _same(serial.certified, dist.certified)
     differing = sum(int(np.sum((serial.feasible[m] != dist.feasible[m])
                                | (serial.certified[m] != dist.certified[m])))
-                    for m in regions.METHODS)
-    n_structures = len(regions.METHODS)
+                    for m in tsf.methods.REGION_METHODS)
+    n_structures = len(tsf.methods.REGION_METHODS)
     return {
         "grid": f"{side} x {side}",
         "points": side * side,
-        "methods": list(regions.METHODS),
+        "methods": list(tsf.methods.REGION_METHODS),
         "designs": serial.n_designs,
-        "tasks": len(regions.METHODS) * side,
+        "tasks": len(tsf.methods.REGION_METHODS) * side,
         "workers": workers,
         "threads_per_worker": 1,
         "dask": metadata.version("dask"),
@@ -115,7 +115,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
         "max_margin_difference": _largest_difference(serial.margin, dist.margin),
         "max_decrease_difference": _largest_difference(serial.max_decrease,
                                                        dist.max_decrease),
-        "feasible_counts": {m: serial.count(m) for m in regions.METHODS},
+        "feasible_counts": {m: serial.count(m) for m in tsf.methods.REGION_METHODS},
         "serial_compiles": serial_compiles,
         "worker_compiles": [c.misses for c in counts],
         "worker_designs": [c.misses + c.hits for c in counts],

@@ -2,7 +2,7 @@
 
 Large Theorem 2 problems are assembled for Clarabel directly and, by default, Clarabel is
 stopped at the first iterate with ``t < 0``, small primal residual and a duality gap
-within 10 % of ``|t|`` (``tsfuzzy._backend.early_stop_rule``); the point is certified
+within 10 % of ``|t|`` (``tsfuzzy._solve.clarabel.early_stop_rule``); the point is certified
 like any other and solved again without the stop if it fails. This script measures what
 the stop changes, on the same problems solved both ways (``solver_options={"early_stop":
 None}`` for the full solve):
@@ -13,7 +13,7 @@ None}`` for the full solve):
 * *a phi sweep across the frontier*: the three-rule model of ``phi_sweep.py`` (random
   models are feasible at every ``phi`` or at none) at 40 values of ``phi`` from 0.1 to 40
   (log-spaced), which cross its largest ``phi``. The model is small (r = 3, n = 2), so the
-  direct path is forced for it (``tsfuzzy._backend.DIRECT_MIN_ENTRIES = 0``), which is
+  direct path is asked for (``solver_options={"path": "direct"}``), which is
   where the stop applies.
 
 For each design pair it records both verdicts, both statuses and Clarabel times, and the
@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 import tsfuzzy as tsf
+from tsfuzzy import _solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import phi_sweep
@@ -44,21 +45,23 @@ import scaling
 ALPHA, PHI = 0.04, 1.0
 SIZES = ((3, 4), (4, 4), (6, 4), (5, 6), (6, 6))
 PHIS = np.geomspace(0.1, 40.0, 40)
-FULL = {"early_stop": None}
 
 
-def pair(model: tsf.TSModel, phi: float, early_first: bool = True) -> dict:
+def pair(model: tsf.TSModel, phi: float, early_first: bool = True,
+         path: str = "auto") -> dict:
     """One design with the default stop and one solved to Clarabel's tolerances.
 
     ``early_first`` says which runs first (alternated by the callers, so that neither
-    way always meets a cold cache or a busier moment).
+    way always meets a cold cache or a busier moment); ``path`` is the solve path of both.
     """
+    default = {"path": path}
+    full_opts = {"path": path, "early_stop": None}
     if early_first:
-        early = tsf.design_global(model, ALPHA, phi)
-        full = tsf.design_global(model, ALPHA, phi, solver_options=FULL)
+        early = tsf.design_global(model, ALPHA, phi, solver_options=default)
+        full = tsf.design_global(model, ALPHA, phi, solver_options=full_opts)
     else:
-        full = tsf.design_global(model, ALPHA, phi, solver_options=FULL)
-        early = tsf.design_global(model, ALPHA, phi)
+        full = tsf.design_global(model, ALPHA, phi, solver_options=full_opts)
+        early = tsf.design_global(model, ALPHA, phi, solver_options=default)
     return {"phi": float(phi), "feasible": [bool(early.feasible), bool(full.feasible)],
             "status": [early.status, full.status],
             "clarabel_s": [float(early.solve_time), float(full.solve_time)],
@@ -98,16 +101,11 @@ def run(models: int = 5, seed: int = 2026) -> dict:
                 for k in range(models)]
         sizes.append({"r": r, "n": n, "rows": rows, **summary(rows)})
     model = phi_sweep.three_rule_model()
-    threshold = tsf._backend.DIRECT_MIN_ENTRIES
-    tsf._backend.DIRECT_MIN_ENTRIES = 0
-    try:
-        tsf.clear_problem_cache()
-        sweep = [pair(model, phi, k % 2 == 0) for k, phi in enumerate(PHIS)]
-    finally:
-        tsf._backend.DIRECT_MIN_ENTRIES = threshold
-        tsf.clear_problem_cache()
+    tsf.clear_problem_cache()
+    sweep = [pair(model, phi, k % 2 == 0, path="direct") for k, phi in enumerate(PHIS)]
+    tsf.clear_problem_cache()
     return {"alpha": ALPHA, "phi": PHI, "seed": seed, "models": models,
-            "rule_gap": tsf._backend.EARLY_STOP, "sizes": sizes,
+            "rule_gap": _solve.EARLY_STOP, "sizes": sizes,
             "phi_sweep": {"r": 3, "n": 2, "rows": sweep, **summary(sweep),
                           "frontier_early": _frontier(sweep, 0),
                           "frontier_full": _frontier(sweep, 1)},

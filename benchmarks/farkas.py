@@ -32,23 +32,23 @@ from typing import Self
 import numpy as np
 
 import tsfuzzy as tsf
-from tsfuzzy import _backend
+from tsfuzzy import _solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import scaling
 
 FAMILY = tsf.examples.stabilization_example
-METHODS = tsf.regions.METHODS
+METHODS = tsf.methods.REGION_METHODS
 
 
 class _Timer:
-    """Wraps ``tsfuzzy._backend._infeasibility`` (the Farkas check of a design that is
+    """Wraps ``tsfuzzy._solve._infeasibility`` (the Farkas check of a design that is
     not feasible) and adds up its time."""
 
     def __init__(self) -> None:
         self.total = 0.0
         self.calls = 0
-        self._real = _backend._infeasibility
+        self._real = _solve._infeasibility
 
     def __call__(self, *args, **kwargs):
         t0 = time.perf_counter()
@@ -59,11 +59,11 @@ class _Timer:
             self.calls += 1
 
     def __enter__(self) -> Self:
-        _backend._infeasibility = self
+        _solve._infeasibility = self
         return self
 
     def __exit__(self, *exc) -> None:
-        _backend._infeasibility = self._real
+        _solve._infeasibility = self._real
 
 
 def paper_grid() -> dict:
@@ -71,21 +71,21 @@ def paper_grid() -> dict:
     b = np.linspace(1.0, 2.0, 21)
     tsf.clear_problem_cache()
     clarabel_s = []
-    real_solve = _backend.solve_and_certify
+    real_solve = _solve.solve_and_certify
 
     def recorded(*args, **kwargs):
         out = real_solve(*args, **kwargs)
         clarabel_s.append(out.solve_time)
         return out
 
-    _backend.solve_and_certify = recorded
+    _solve.solve_and_certify = recorded
     try:
         with _Timer() as timer:
             t0 = time.perf_counter()
             grid = tsf.regions.feasibility_grid(FAMILY, a, b, METHODS, certify=False)
             wall = time.perf_counter() - t0
     finally:
-        _backend.solve_and_certify = real_solve
+        _solve.solve_and_certify = real_solve
     front = tsf.regions.frontier(FAMILY, a, METHODS, tol=1e-3, certify=False)
     counts, far_undecided = {}, {}
     for m in METHODS:

@@ -51,7 +51,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
 
     tsf.clear_problem_cache()
     t0 = time.perf_counter()
-    serial = regions.feasibility_grid(family, a, b, regions.METHODS, **kw)
+    serial = regions.feasibility_grid(family, a, b, tsf.methods.REGION_METHODS, **kw)
     serial_s = time.perf_counter() - t0
     serial_info = tsf.designs.problem_cache_info()
 
@@ -59,7 +59,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
     tsf.clear_problem_cache()
     t0 = time.perf_counter()
     with ProcessPoolExecutor(workers, initializer=tsf.clear_problem_cache) as pool:
-        parallel = regions.feasibility_grid(family, a, b, regions.METHODS, executor=pool,
+        parallel = regions.feasibility_grid(family, a, b, tsf.methods.REGION_METHODS, executor=pool,
                                             **kw)
         parallel_s = time.perf_counter() - t0
         worker_counts = {pid: (c, d) for pid, c, d in pool.map(_worker_counts,
@@ -68,14 +68,14 @@ def run(side: int = 21, workers: int = 2) -> dict:
     equal = (_same(serial.feasible, parallel.feasible)
              and _same(serial.certified, parallel.certified))
     margin_diff = max(float(np.nanmax(np.abs(serial.margin[m] - parallel.margin[m])))
-                      for m in regions.METHODS)
-    n_structures = len(regions.METHODS)
+                      for m in tsf.methods.REGION_METHODS)
+    n_structures = len(tsf.methods.REGION_METHODS)
     return {
         "grid": f"{side} x {side}",
         "points": side * side,
-        "methods": list(regions.METHODS),
+        "methods": list(tsf.methods.REGION_METHODS),
         "designs": serial.n_designs,
-        "tasks": len(regions.METHODS) * side,
+        "tasks": len(tsf.methods.REGION_METHODS) * side,
         "workers": workers,
         "start_method": multiprocessing.get_start_method(),
         "serial_s": serial_s,
@@ -83,7 +83,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
         "speedup": serial_s / parallel_s,
         "grids_equal": bool(equal),
         "max_margin_difference": margin_diff,
-        "feasible_counts": {m: serial.count(m) for m in regions.METHODS},
+        "feasible_counts": {m: serial.count(m) for m in tsf.methods.REGION_METHODS},
         "serial_compiles": serial_info.misses,
         "worker_compiles": [c for c, _ in worker_counts.values()],
         "worker_designs": [d for _, d in worker_counts.values()],

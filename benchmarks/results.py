@@ -30,26 +30,42 @@ STUDY_FIELDS = ("script", "commit", "started", "benchmark_s", "load_average_befo
 _ABSOLUTE = re.compile(r"(?:^|[\s'\"=(:])(/[\w.+-]+/[\w.+-]+|[A-Za-z]:\\)")
 
 
-def find(name: str = "benchmarks/results.json", start: Path | None = None) -> Path:
-    """The results file, looked for in ``start`` (the working directory) and its parents.
+def record_path(name: str = "results.json") -> Path:
+    """The path of a record of ``benchmarks/`` (``results.json`` by default).
+
+    The folder is that of this module, so the answer does not depend on the working
+    directory: the book's pages run from ``book/`` (book build, nbval) or from the
+    repository root, and ``run_all.py`` builds the book in a clean clone, whose pages read
+    the clone's record.
 
     Parameters
     ----------
     name : str
-        Path of the file relative to the repository root.
-    start : Path, optional
-        Where to start looking; the current directory by default.
+        The file's name in ``benchmarks/``, e.g. ``"results_before_issue13.json"``.
+
+    Returns
+    -------
+    Path
+        An absolute path to an existing file.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a bare file name (it holds a folder, or is empty).
+    FileNotFoundError
+        If there is no such file in ``benchmarks/``.
 
     Examples
     --------
-    >>> find().name
-    'results.json'
+    >>> record_path().relative_to(record_path().parents[1]).as_posix()
+    'benchmarks/results.json'
     """
-    start = Path.cwd() if start is None else Path(start)
-    for folder in (start, *start.parents):
-        if (folder / name).is_file():
-            return folder / name
-    raise FileNotFoundError(f"{name} not found in {start} or its parents")
+    if not isinstance(name, str) or not name or Path(name).name != name:
+        raise ValueError(f"name: expected a file name in benchmarks/, got {name!r}")
+    path = Path(__file__).resolve().with_name(name)
+    if not path.is_file():
+        raise FileNotFoundError(f"benchmarks/{name} not found (looked for {path})")
+    return path
 
 
 def absolute_paths(value) -> list[str]:
@@ -107,7 +123,7 @@ def validate(results: dict) -> dict:
 
 
 def load(path: Path | str | None = None) -> dict:
-    """Read and validate ``results.json`` (found with :func:`find` when no path is given).
+    """Read and validate ``results.json`` (:func:`record_path` when no path is given).
 
     Parameters
     ----------
@@ -119,7 +135,7 @@ def load(path: Path | str | None = None) -> dict:
     >>> {"sweep", "scaling", "book_build"} <= set(load()["studies"])
     True
     """
-    path = find() if path is None else Path(path)
+    path = record_path() if path is None else Path(path)
     return validate(json.loads(path.read_text(encoding="utf-8")))
 
 

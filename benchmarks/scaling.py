@@ -5,7 +5,7 @@ pairs (A_i, B_i), scattered around a common random pair, are drawn with a fixed 
 each (r, n) the problem cache is cleared and
 
 * the first design is timed: it builds the problem (wall time of the call): cvxpy's
-  compilation, or for problems with at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES``
+  compilation, or for problems with at least ``tsfuzzy._solve.DIRECT_MIN_ENTRIES``
   block entries the direct assembly of Clarabel's data; Clarabel's own time of that
   design is recorded too (``first_clarabel_s``), so the building cost is the difference;
 * the next designs, on new random models of the same size, re-solve the compiled problem

@@ -16,23 +16,23 @@ import time
 import numpy as np
 
 import tsfuzzy as tsf
-from tsfuzzy import _backend
+from tsfuzzy import _solve
 
 
 def run(points: int = 400) -> dict:
     """Run the sweep; return its figures as a dict.
 
     The sweep is run twice: as a user runs it, and with the Farkas check of the designs
-    that are not feasible left out (``tsfuzzy._backend._infeasibility`` replaced by a
+    that are not feasible left out (``tsfuzzy._solve._infeasibility`` replaced by a
     no-op), so that its share of the wall time is measured in the same run.
     """
     res = _sweep(points)
-    real = _backend._infeasibility
-    _backend._infeasibility = lambda *args, **kwargs: None
+    real = _solve._infeasibility
+    _solve._infeasibility = lambda *args, **kwargs: None
     try:
         bare = _sweep(points)
     finally:
-        _backend._infeasibility = real
+        _solve._infeasibility = real
     res.update(wall_ms_without_farkas=bare["wall_ms"],
                clarabel_ms_without_farkas=bare["clarabel_ms"],
                ratio_without_farkas=bare["ratio"])

@@ -4,6 +4,8 @@
   not the package has been installed with ``pip install -e .``.
 * ``design_l`` and ``design_nol``: Theorem 3's designs at the paper's parameters for the
   example of section 3.2.1, with and without the derivative gain (solved once a session).
+* ``broken_solver``: every solver call raises (Clarabel on the fast and direct paths,
+  ``problem.solve`` on the cvxpy path), as a solver crash would.
 * ``own_decrease_check``: an independent sampled check of the Lyapunov decrease of a
   global design, written from the theorem, not from the package's certificate.
 """
@@ -22,6 +24,22 @@ import tsfuzzy as tsf
 
 PAPER_WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
 PAPER_WITHOUT_L = {"alpha": 0.016, "phi": 12.0, "mu": None, "derivative_gain": False}
+
+
+@pytest.fixture
+def broken_solver(monkeypatch):
+    from tsfuzzy import _solve
+    from tsfuzzy._solve import cvxpy_path, direct, fast_path
+
+    def crash(*args, **kwargs):
+        raise RuntimeError("the solver crashed")
+
+    _solve.clear_cache()
+    for module in (fast_path, direct):
+        monkeypatch.setattr(module, "run_clarabel", crash)
+    monkeypatch.setattr(cvxpy_path.CvxpyProblem, "solve", crash)
+    yield
+    _solve.clear_cache()
 
 
 @pytest.fixture(scope="session")

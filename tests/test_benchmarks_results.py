@@ -85,3 +85,33 @@ def test_the_examples_run(monkeypatch):
     monkeypatch.chdir(ROOT)
     failures, tried = doctest.testmod(bench)
     assert tried >= 5 and failures == 0
+
+
+@pytest.mark.parametrize("cwd", [".", "book", "chapters", "benchmarks", "tests/browser"])
+def test_the_record_is_found_from_any_working_directory(monkeypatch, cwd, tmp_path):
+    monkeypatch.chdir(ROOT / cwd)
+    assert bench.record_path() == ROOT / "benchmarks" / "results.json"
+    assert bench.load() == _committed()
+    before = bench.record_path("results_before_issue13.json")
+    assert before == ROOT / "benchmarks" / "results_before_issue13.json"
+    # outside the repository too: the record is the one next to results.py
+    monkeypatch.chdir(tmp_path)
+    assert bench.record_path() == ROOT / "benchmarks" / "results.json"
+
+
+def test_record_path_names_what_is_wrong():
+    with pytest.raises(FileNotFoundError, match="benchmarks/no_such_record.json"):
+        bench.record_path("no_such_record.json")
+    for bad in ("", "benchmarks/results.json", "../README.md", None):
+        with pytest.raises(ValueError, match="name: expected a file name"):
+            bench.record_path(bad)
+
+
+def test_the_book_pages_read_the_record_with_results_py():
+    # one way to find the record: no page builds its own path to results.json
+    for page in ("benchmarks", "distributed"):
+        nb = json.loads((ROOT / "book" / f"{page}.ipynb").read_text(encoding="utf-8"))
+        code = "\n".join("".join(c["source"]) for c in nb["cells"]
+                         if c["cell_type"] == "code")
+        assert "bench.load()" in code, page
+        assert '"results.json"' not in code and "find_results" not in code, page

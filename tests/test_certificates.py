@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import certificates, doa, local
+from tsfuzzy import certificates, doa
 from tsfuzzy import simulation as sim
 
 EX = tsf.examples.doa_example()
@@ -87,12 +87,12 @@ def test_decrease_checks_detect_a_bad_controller(grid_designs, own_decrease_chec
 
 def test_gain_form_is_the_congruence_of_the_lmi_form(design_l):
     d = design_l
-    g = local.gain_form_margins(EX.model, d.K, d.L, d.P, d.phi, d.mu, d.xbar, d.zeta)
+    g = certificates.gain_form_margins(EX.model, d.K, d.L, d.P, d.phi, d.mu, d.xbar, d.zeta)
     assert set(g) == {"omega1", "Q", "X"}
     # congruence preserves the sign: all <= 0 (up to the solver tolerance)
     assert all(val <= 1e-6 for val in g.values())
     # and a P too small to keep Omega*(1) in the box violates omega1
-    g2 = local.gain_form_margins(EX.model, d.K, d.L, 0.01 * d.P, d.phi, d.mu, d.xbar,
+    g2 = certificates.gain_form_margins(EX.model, d.K, d.L, 0.01 * d.P, d.phi, d.mu, d.xbar,
                                  d.zeta)
     assert g2["omega1"] > 0
 
@@ -100,7 +100,7 @@ def test_gain_form_is_the_congruence_of_the_lmi_form(design_l):
 # -- the audit of a local design --------------------------------------------------------------
 
 def test_audit_passes_the_design_without_L(design_nol):
-    a = doa.audit(MODEL, design_nol, phi=12.0, xbar=EX.xbar, n_points=1500)
+    a = certificates.audit(MODEL, design_nol, phi=12.0, xbar=EX.xbar, n_points=1500)
     assert a.ok
     assert a.max_vdot < 0 and a.max_vdot_rate < 0 and a.share_vdot == 0
     assert np.all(a.max_abs_hdot <= 12.0)
@@ -109,7 +109,7 @@ def test_audit_passes_the_design_without_L(design_nol):
 
 
 def test_audit_passes_the_design_with_L(design_l):
-    a = doa.audit(MODEL, design_l.K, design_l.L, design_l.P, phi=28.5, mu=0.83,
+    a = certificates.audit(MODEL, design_l.K, design_l.L, design_l.P, phi=28.5, mu=0.83,
                   xbar=EX.xbar, n_points=1500)
     assert a.ok
     assert np.all(a.min_loop_factor >= 0.83)
@@ -118,19 +118,19 @@ def test_audit_passes_the_design_with_L(design_l):
 def test_audit_flags_a_bad_design(design_nol):
     # the same P with the gains reversed: V increases somewhere
     bad = sim.Gains(K=-design_nol.K, L=design_nol.L, P=design_nol.P)
-    a = doa.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=1500)
+    a = certificates.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=1500)
     assert not a.ok
     assert a.share_vdot > 0 and a.max_vdot > 0
 
 
 def test_audit_flags_a_too_small_phi(design_nol):
-    a = doa.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=500)
+    a = certificates.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=500)
     assert not a.ok and a.share_hdot > 0
     assert a.share_vdot == 0
 
 
 def test_audit_flags_mu(design_l):
-    a = doa.audit(MODEL, design_l, phi=28.5, mu=0.99, xbar=EX.xbar, n_points=500)
+    a = certificates.audit(MODEL, design_l, phi=28.5, mu=0.99, xbar=EX.xbar, n_points=500)
     assert not a.ok and a.share_mu > 0
 
 
@@ -138,25 +138,25 @@ def test_lyapunov_derivative_matches_a_finite_difference(design_l):
     dt = 1e-4
     res = sim.simulate(MODEL, design_l, [0.6, -0.8], (0.0, 2 * dt), t_eval=[0, dt, 2 * dt])
     V = doa.lyapunov_values(MODEL, design_l, res.x)
-    vdot = doa.lyapunov_derivative(MODEL, design_l, X=res.x[1:2])[0]
+    vdot = certificates.lyapunov_derivative(MODEL, design_l, X=res.x[1:2])[0]
     assert (V[2] - V[0]) / (2 * dt) == pytest.approx(vdot, rel=1e-4)
 
 
 def test_audit_bad_input(design_l):
     with pytest.raises(ValueError, match="phi"):
-        doa.audit(MODEL, design_l, xbar=EX.xbar)
+        certificates.audit(MODEL, design_l, xbar=EX.xbar)
     with pytest.raises(ValueError, match="mu"):
-        doa.audit(MODEL, design_l, phi=28.5, mu=1.5, xbar=EX.xbar)
+        certificates.audit(MODEL, design_l, phi=28.5, mu=1.5, xbar=EX.xbar)
     with pytest.raises(ValueError, match="xbar"):
-        doa.audit(MODEL, design_l, phi=28.5, xbar=[-1.0, 1.0])
+        certificates.audit(MODEL, design_l, phi=28.5, xbar=[-1.0, 1.0])
     with pytest.raises(ValueError, match="either a Design"):
-        doa.audit(MODEL, design_l, design_l.L, phi=28.5, xbar=EX.xbar)
+        certificates.audit(MODEL, design_l, design_l.L, phi=28.5, xbar=EX.xbar)
     with pytest.raises(ValueError, match="K must have shape"):
-        doa.audit(MODEL, design_l.K[0], design_l.L, design_l.P, phi=28.5, xbar=EX.xbar)
+        certificates.audit(MODEL, design_l.K[0], design_l.L, design_l.P, phi=28.5, xbar=EX.xbar)
 
 
 def test_audit_returns_the_failing_points(design_nol, design_l):
-    ok = doa.audit(MODEL, design_l, phi=28.5, mu=0.83, xbar=EX.xbar, n_points=500)
+    ok = certificates.audit(MODEL, design_l, phi=28.5, mu=0.83, xbar=EX.xbar, n_points=500)
     assert ok.points.shape == (ok.n_points, 2)
     assert set(ok.failing) == {"vdot", "hdot", "mu", "loop", "P"}
     assert ok.failing_points().shape == (0, 2)
@@ -175,8 +175,3 @@ def test_audit_returns_the_failing_points(design_nol, design_l):
         a.failing_points("nope")
 
 
-def test_audit_is_importable_from_doa():
-    assert doa.audit is certificates.audit
-    assert doa.AuditResult is tsf.results.AuditResult
-    from tsfuzzy.doa import lyapunov_derivative
-    assert lyapunov_derivative is certificates.lyapunov_derivative

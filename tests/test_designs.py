@@ -385,10 +385,9 @@ def test_iteration_limit_returns_infeasible_design(method, max_iter):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_solver_exception_becomes_solver_error(method):
-    # Clarabel raises on an unknown setting; the design must not let it through.
-    d = design(method, tsf.examples.stabilization_example(0.0, 1.0),
-               solver_options={"no_such_clarabel_setting": 1})
+def test_solver_exception_becomes_solver_error(method, broken_solver):
+    # a solver that raises: the design must not let the exception through
+    d = design(method, tsf.examples.stabilization_example(0.0, 1.0))
     assert isinstance(d, tsf.Design)
     assert d.feasible is False
     assert d.status == "solver_error"
@@ -399,12 +398,62 @@ def test_solver_exception_becomes_solver_error(method):
         tsf.check_decrease(d)
 
 
-def test_solver_error_does_not_poison_the_cache():
+def test_solver_error_does_not_poison_the_cache(monkeypatch):
+    from tsfuzzy._solve import fast_path
+
+    def crash(*args, **kwargs):
+        raise RuntimeError("the solver crashed")
+
     model = tsf.examples.stabilization_example(0.0, 1.0)
-    bad = tsf.design_global(model, ALPHA, PHI, solver_options={"no_such_clarabel_setting": 1})
-    assert bad.status == "solver_error"
+    with monkeypatch.context() as m:
+        m.setattr(fast_path, "run_clarabel", crash)
+        bad = tsf.design_global(model, ALPHA, PHI)
+    assert bad.status == "solver_error" and bad.verdict == "undecided"
     good = tsf.design_global(model, ALPHA, PHI)
     assert good.feasible, good.message
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"max_itr": 50}, r"\['max_itr'\] unknown to CLARABEL; it accepts \[.*'max_iter'"),
+    ({"warm_start": True}, "warm_start"),
+    ({"max_iter": "many"}, "refused by CLARABEL"),
+    ({"path": "fastest"}, "path"),
+    ({"path": "direct", "early_stop": 0.5, "tol_gap_abs": 1e-9, "typo": 1}, "typo"),
+    ({"early_stop": 0.1, "path": "cvxpy"}, "early_stop"),
+])
+def test_bad_solver_options_raise_before_any_solve(options, match, broken_solver):
+    # a typo is bad input, never a "solver_error" point drawn as infeasible
+    model = tsf.examples.stabilization_example(0.0, 1.0)
+    for call in (lambda: tsf.design_global(model, ALPHA, PHI, solver_options=options),
+                 lambda: tsf.design_quadratic(model, solver_options=options)):
+        with pytest.raises(ValueError, match=match):
+            call()
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"max_itr": 50}, r"unknown to SCS; it accepts \[.*'max_iters'"),
+    ({"linear_solver": "bogus"}, "refused by SCS"),
+    ({"path": "fast"}, "calls Clarabel"),
+    ({"early_stop": 0.1}, "early_stop"),
+])
+def test_bad_scs_options_raise(options, match):
+    with pytest.raises(ValueError, match=match):
+        tsf.design_quadratic(FAMILY(0.0, 1.0), solver="SCS", solver_options=options)
+
+
+def test_every_design_records_its_options_and_path():
+    model = tsf.examples.stabilization_example(0.0, 1.0)
+    d = tsf.design_global(model, ALPHA, PHI)
+    assert (d.path, d.fallback) == ("fast", "")
+    assert d.options.solver == "CLARABEL" and d.options.path == "auto"
+    for path in ("cvxpy", "fast", "direct"):
+        d = tsf.design_global(model, ALPHA, PHI, solver_options={"path": path})
+        assert d.path == path and d.options.path == path and d.verdict == "feasible"
+    d = tsf.design_quadratic(model, solver="SCS")
+    assert d.path == "cvxpy" and dict(d.options.settings)["linear_solver"] == "qdldl"
+    ex = tsf.examples.doa_example()
+    loc = tsf.design_local(ex.model, 0.006, 28.5, 0.83, ex.xbar, ex.zeta)
+    assert loc.path == "cvxpy" and loc.options.objective == "logdet"
 
 
 FAMILY = tsf.examples.stabilization_example
@@ -412,7 +461,7 @@ FAMILY = tsf.examples.stabilization_example
 
 # -- solver=: a second solver through the same pipeline ------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("method", tsf.regions.METHODS)
+@pytest.mark.parametrize("method", tsf.methods.REGION_METHODS)
 def test_scs_agrees_with_clarabel_far_from_frontier(method):
     """Clarabel certifies both points; whatever SCS's numbers certify (SCS's inaccurate
     answers may also stay undecided) is Clarabel's verdict. SCS runs QDLDL by default,
@@ -420,7 +469,7 @@ def test_scs_agrees_with_clarabel_far_from_frontier(method):
     for a, b, expected in ((0.0, 1.0, "feasible"), (10.0, 2.0, "infeasible")):
         model = FAMILY(a, b)
         d = tsf.designs.design_method(method, model, 0.04, 1.0, solver="SCS")
-        ref = tsf.regions.design_method(method, model, 0.04, 1.0)
+        ref = tsf.designs.design_method(method, model, 0.04, 1.0)
         assert ref.verdict == expected, (method, a, b, ref.message)
         assert d.verdict in (expected, "undecided"), (method, a, b, d.message)
         assert d.method == method
@@ -456,6 +505,14 @@ def test_design_method_rejects_bad_input(args, kwargs, exc, match):
         tsf.designs.design_method(*args, FAMILY(0.0, 1.0), **full)
 
 
+def test_design_method_needs_alpha_and_phi_as_design_global_does():
+    with pytest.raises(ValueError, match="alpha is required"):
+        tsf.designs.design_method("global", FAMILY(0.0, 1.0), phi=1.0)
+    with pytest.raises(ValueError, match="phi is required"):
+        tsf.designs.design_method("nullsum", FAMILY(0.0, 1.0), 0.04)
+    assert tsf.designs.design_method("quadratic", FAMILY(0.0, 1.0)).feasible
+
+
 def test_design_method_rejects_non_models():
     with pytest.raises(TypeError, match="model"):
         tsf.designs.design_method("quadratic", "model", solver="SCS")
@@ -470,6 +527,3 @@ def test_other_solver_does_not_depend_on_earlier_calls():
     assert other.status == "optimal"
     again = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
     assert first.margin == again.margin
-    warm = tsf.design_quadratic(model, solver="SCS",
-                                solver_options={"max_iters": 40, "warm_start": True})
-    assert warm.margin != first.margin

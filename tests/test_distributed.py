@@ -53,8 +53,8 @@ def test_grid_on_the_cluster_is_the_serial_grid(client):
     client.run(tsf.clear_problem_cache)
     grid = regions.feasibility_grid(FAMILY, A, B, n_samples=20,
                                     executor=client.get_executor())
-    assert grid.n_designs == serial.n_designs == len(regions.METHODS) * len(A) * len(B)
-    for m in regions.METHODS:
+    assert grid.n_designs == serial.n_designs == len(tsf.methods.REGION_METHODS) * len(A) * len(B)
+    for m in tsf.methods.REGION_METHODS:
         np.testing.assert_array_equal(grid.feasible[m], serial.feasible[m])
         np.testing.assert_array_equal(grid.certified[m], serial.certified[m])
         np.testing.assert_allclose(grid.margin[m], serial.margin[m], rtol=1e-6, atol=1e-9)
@@ -67,8 +67,8 @@ def test_grid_on_the_cluster_is_the_serial_grid(client):
     assert len(info) == 2
     # one compiled problem per structure and worker: the four methods at one phi
     for counts in info.values():
-        assert counts.misses == counts.size <= len(regions.METHODS)
-    assert sum(c.misses for c in info.values()) >= len(regions.METHODS)
+        assert counts.misses == counts.size <= len(tsf.methods.REGION_METHODS)
+    assert sum(c.misses for c in info.values()) >= len(tsf.methods.REGION_METHODS)
     # every design of the grid ran on a worker, and all but the first of each
     # structure re-solved a compiled problem
     assert sum(c.misses + c.hits for c in info.values()) == grid.n_designs

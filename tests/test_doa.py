@@ -115,3 +115,113 @@ def test_level_set_of_the_paper_designs(design_l, design_nol):
 
 
 # -- audit -------------------------------------------------------------------------------
+
+
+# -- where a ray leaves a level set --------------------------------------------------------
+
+def _unit_rays(k, offset=0.0):
+    a = np.linspace(0.0, 2 * np.pi, k, endpoint=False) + offset
+    return np.column_stack([np.cos(a), np.sin(a)])
+
+
+def test_ray_exit_quadratic_closed_form():
+    rng = np.random.default_rng(2)
+    D = rng.normal(size=(50, 2))  # directions of any length
+    for level in (1.0, 0.3):
+        s = doa.ray_exit(None, P_ELLIPSE, D, level)
+        np.testing.assert_allclose(s, np.sqrt(level / np.einsum("ki,ij,kj->k", D,
+                                                                  P_ELLIPSE, D)),
+                                   rtol=1e-15)
+        pts = s[:, None] * D
+        np.testing.assert_allclose(np.einsum("ki,ij,kj->k", pts, P_ELLIPSE, pts), level,
+                                   rtol=1e-13)
+    # the box cuts the rays; a single direction gives a float
+    assert doa.ray_exit(None, np.diag([0.25, 1.0]), [1.0, 0.0]) == pytest.approx(2.0)
+    assert doa.ray_exit(None, np.diag([0.25, 1.0]), [2.0, 0.0], xbar=[1.5, 3.0]) == 0.75
+    # an indefinite form: the ray along the negative direction never leaves
+    s = doa.ray_exit(MODEL, np.diag([1.0, -1.0]), [[1.0, 0.0], [0.0, 1.0]])
+    assert s[0] == pytest.approx(1.0) and s[1] == np.inf
+    assert doa.ray_exit(None, np.diag([1.0, -1.0]), [0.0, 1.0], xbar=[1.0, 2.0]) == 2.0
+
+
+def test_ray_exit_fuzzy_with_constant_P_is_the_quadratic_one():
+    D = _unit_rays(36, 0.05)
+    exact = doa.ray_exit(None, P_ELLIPSE, D)
+    for xbar in (None, [2.0, 3.0]):  # the ellipse lies inside this box
+        s = doa.ray_exit(MODEL, _constant(P_ELLIPSE), D, xbar=xbar)
+        np.testing.assert_allclose(s, exact, rtol=0, atol=1e-13)
+    # refine=False: the first of the samples s_max j / samples with V > level
+    s = doa.ray_exit(MODEL, _constant(P_ELLIPSE), D, xbar=[2.0, 3.0], samples=400,
+                     refine=False)
+    reach = 1.0 / np.max(np.abs(D) / [2.0, 3.0], axis=1)
+    assert np.all(s >= exact) and np.all(s - exact <= reach / 400 * (1 + 1e-12))
+
+
+def test_ray_exit_fuzzy_against_brentq(design_l):
+    from scipy.optimize import brentq
+
+    D = _unit_rays(12, 0.1)
+    s = doa.ray_exit(MODEL, design_l, D, xbar=EX.xbar)
+    for d, sj in zip(D, s):
+        smax = 1.0 / np.max(np.abs(d) / EX.xbar)
+        ref = brentq(lambda t, d=d: doa.lyapunov_values(MODEL, design_l, [t * d])[0] - 1.0,
+                     1e-6, smax, xtol=1e-14)
+        assert sj == pytest.approx(ref, abs=1e-12)
+    np.testing.assert_allclose(doa.lyapunov_values(MODEL, design_l, s[:, None] * D), 1.0,
+                               rtol=1e-12)
+    # without the box, the bound from the smallest eigenvalue of the P_i gives the same
+    np.testing.assert_allclose(doa.ray_exit(MODEL, design_l.P, D), s, atol=1e-12)
+
+
+def test_ray_exit_refine_false_is_the_first_sample_outside(design_l):
+    D = _unit_rays(72)
+    reach = 1.0 / np.max(np.abs(D) / EX.xbar, axis=1)
+    steps = np.linspace(0.0, 1.0, 1601)[1:]
+    pts = (steps[None, :, None] * reach[:, None, None] * D[:, None, :]).reshape(-1, 2)
+    V = doa.lyapunov_values(MODEL, design_l.P, pts).reshape(len(D), len(steps))
+    first = np.where(V.max(axis=1) > 1.0, steps[np.argmax(V > 1.0, axis=1)] * reach, reach)
+    s = doa.ray_exit(MODEL, design_l, D, xbar=EX.xbar, samples=1600, refine=False)
+    np.testing.assert_array_equal(s, first)
+
+
+def test_ray_exit_finds_the_first_of_several_crossings():
+    # V(s e_1) = s^2 (0.01 + 0.99 h_1(s e_1)) crosses the level 1 near 1.03, 4.28, 5.05
+    P = np.stack([np.eye(2), 0.01 * np.eye(2)])
+    s = doa.ray_exit(MODEL, P, [[1.0, 0.0]], xbar=[8.0, 8.0])[0]
+    grid = np.linspace(0.0, s, 2001)
+    V = doa.lyapunov_values(MODEL, P, np.column_stack([grid, 0 * grid]))
+    assert 1.0 < s < 1.1 and V[-1] == pytest.approx(1.0) and np.all(V[:-1] < 1.0)
+    # a ray that stays in the set up to the box gives the distance to the box
+    assert doa.ray_exit(MODEL, _constant(0.01 * np.eye(2)), [[0.0, 1.0]],
+                        xbar=[1.0, 2.0])[0] == 2.0
+
+
+def test_ray_exit_bad_input(design_l):
+    with pytest.raises(TypeError, match="model must be a tsfuzzy.TSModel"):
+        doa.ray_exit("model", P_ELLIPSE, [1.0, 0.0])
+    with pytest.raises(ValueError, match="model is required"):
+        doa.ray_exit(None, design_l, [1.0, 0.0])
+    with pytest.raises(ValueError, match="model is required"):
+        doa.ray_exit(None, _constant(P_ELLIPSE), [1.0, 0.0])
+    with pytest.raises(ValueError, match="P must be symmetric"):
+        doa.ray_exit(None, [[1.0, 0.5], [0.0, 1.0]], [1.0, 0.0])
+    with pytest.raises(ValueError, match=r"P must have shape \(2, 2\)"):
+        doa.ray_exit(MODEL, np.eye(3), [1.0, 0.0])
+    with pytest.raises(TypeError, match="P must be"):
+        doa.ray_exit(None, "P", [1.0, 0.0])
+    with pytest.raises(ValueError, match="directions must have shape"):
+        doa.ray_exit(MODEL, design_l, [[1.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="directions must be nonzero"):
+        doa.ray_exit(MODEL, design_l, [[1.0, 0.0], [0.0, 0.0]])
+    with pytest.raises(ValueError, match="level must be"):
+        doa.ray_exit(MODEL, design_l, [1.0, 0.0], level=0.0)
+    with pytest.raises(ValueError, match="samples must be"):
+        doa.ray_exit(MODEL, design_l, [1.0, 0.0], samples=0)
+    with pytest.raises(TypeError, match="refine must be"):
+        doa.ray_exit(MODEL, design_l, [1.0, 0.0], refine="yes")
+    with pytest.raises(ValueError, match="xtol must be"):
+        doa.ray_exit(MODEL, design_l, [1.0, 0.0], xtol=-1.0)
+    with pytest.raises(ValueError, match="xbar must"):
+        doa.ray_exit(MODEL, design_l, [1.0, 0.0], xbar=[1.0, 0.0])
+    with pytest.raises(ValueError, match="positive definite"):
+        doa.ray_exit(MODEL, _constant(np.diag([1.0, -1.0])), [1.0, 0.0])

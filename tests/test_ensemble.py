@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import inspect
 
 import numpy as np
 import pytest
@@ -19,16 +21,7 @@ WITH_L = tsf.simulation.Gains(K=K, L=L)
 NO_L = tsf.simulation.Gains(K=K, L=np.zeros_like(L))
 
 
-def h_batch(X):
-    s = np.sin(X[:, 0])
-    return np.column_stack([(1 + s) / 2, (1 - s) / 2])
-
-
-def grad_batch(X):
-    c, z = 0.5 * np.cos(X[:, 0]), np.zeros(len(X))
-    return np.stack([np.column_stack([c, z]), np.column_stack([-c, z])], axis=1)
-
-
+h_batch, grad_batch = tsf.examples.doa_memberships, tsf.examples.doa_gradients
 BATCH = {"membership": h_batch, "gradient": grad_batch}
 
 
@@ -152,3 +145,27 @@ def test_bad_input():
         ensemble.coverage(b, np.ones((5, 5), dtype=bool))
     with pytest.raises(TypeError, match="boolean mask"):
         ensemble.coverage(b, np.ones((11, 11)))
+
+
+def _code_lines(func: ast.FunctionDef | ast.AsyncFunctionDef, lines: list[str]) -> int:
+    """Non-blank, non-comment lines of ``func`` outside the docstrings it holds."""
+    doc: set[int] = set()
+    for node in ast.walk(func):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr) \
+                and isinstance(body[0].value, ast.Constant) \
+                and isinstance(body[0].value.value, str):
+            doc.update(range(body[0].lineno, body[0].end_lineno + 1))
+    return sum(1 for i in range(func.lineno, func.end_lineno + 1)
+               if i not in doc and lines[i - 1].strip()
+               and not lines[i - 1].lstrip().startswith("#"))
+
+
+def test_no_function_has_more_than_80_code_lines():
+    source = inspect.getsource(ensemble)
+    lines = source.splitlines()
+    counts = {node.name: _code_lines(node, lines) for node in ast.walk(ast.parse(source))
+              if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))}
+    assert counts["simulate_batch"] > 0 and counts["_field"] > 20
+    too_long = {name: k for name, k in counts.items() if k > 80}
+    assert not too_long, f"functions of tsfuzzy/ensemble.py above 80 code lines: {too_long}"

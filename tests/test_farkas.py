@@ -11,11 +11,11 @@
 
 import numpy as np
 import pytest
-from test_backend import formulation, random_model
+from test_solve import formulation, opts, random_model
 
 import tsfuzzy as tsf
-from tsfuzzy import _backend, _certify, methods
-from tsfuzzy.results import FEASIBLE, INFEASIBLE, UNDECIDED, VERDICTS
+from tsfuzzy import _certify, _solve, methods
+from tsfuzzy.results import DESIGN_VERDICTS, FEASIBLE, INFEASIBLE, UNDECIDED
 
 FAMILY = tsf.examples.stabilization_example
 
@@ -158,13 +158,13 @@ def test_far_side_of_the_paper_frontier_is_certified_infeasible(method):
     assert f.status[method][0] == "bracketed"
     b_lo, b_hi = f.b_lo[method][0], f.b_hi[method][0]
     assert b_hi - b_lo <= 0.01
-    below = tsf.regions.design_method(method, FAMILY(10.0, b_lo - 0.02))
+    below = tsf.designs.design_method(method, FAMILY(10.0, b_lo - 0.02), 0.04, 1.0)
     assert below.verdict == FEASIBLE and below.infeasibility is None
-    for kw in ({"fast": True, "direct": False}, {"fast": False}, {"direct": True}):
+    for path in ("fast", "cvxpy", "direct"):
         form = formulation(method, FAMILY(10.0, b_hi + 0.02), alpha=0.04)
-        out = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9,
-                                         **kw)
-        assert out.verdict == INFEASIBLE, (kw, out.message)
+        out = _solve.solve_and_certify(form, opts(path=path), margin_tol=1e-9)
+        assert out.path == path
+        assert out.verdict == INFEASIBLE, (path, out.message)
         assert out.infeasibility.certified and out.infeasibility.min_eig > 0
         assert out.message.startswith("certified infeasible")
 
@@ -173,12 +173,11 @@ def test_far_side_of_the_paper_frontier_is_certified_infeasible(method):
 def test_multipliers_of_a_feasible_design_never_certify(method):
     """The duals Clarabel returns at a feasible point, fed to the check, must fail."""
     form = formulation(method, FAMILY(0.0, 1.0), alpha=0.04)
-    for direct in (False, True):
-        prob = _backend.compiled(form)
-        answer = prob.solve(form.data, _backend.CLARABEL, {}, direct=direct,
-                            early_stop=None)
-        duals = answer[5]
-        assert duals is not None and answer[2] < 0  # t* < 0: feasible
+    for path in ("fast", "direct"):
+        prob = _solve.compiled(form)
+        answer = prob.solve(form.data, opts(path=path, early_stop=None))
+        duals = answer.duals
+        assert duals is not None and answer.objective < 0  # t* < 0: feasible
         coef = _certify.Coefficients.of_method(form.method, form.data, form.r, form.n,
                                                form.m)
         assert not _certify.farkas(coef, duals).certified
@@ -190,19 +189,18 @@ def test_random_problems_are_decided_and_never_both(method):
     infeasible problem has t* >= 0 in Clarabel's bounded form and SCS never certifies it
     feasible; most problems are decided."""
     rng = np.random.default_rng(7)
-    counts = dict.fromkeys(VERDICTS, 0)
+    counts = dict.fromkeys(DESIGN_VERDICTS, 0)
     for k in range(12):
         size = ((2, 2, 1), (3, 2, 1), (2, 3, 1), (3, 3, 2))[k % 4]
         form = formulation(method, random_model(rng, *size), alpha=0.1)
-        out = _backend.solve_and_certify(form, _backend.CLARABEL, {}, margin_tol=1e-9)
+        out = _solve.solve_and_certify(form, opts(), margin_tol=1e-9)
         counts[out.verdict] += 1
         if out.verdict == INFEASIBLE:
             assert out.objective > -1e-7
-            scs_form = _backend.Formulation(form.method, form.r, form.n, form.m, form.data,
-                                            form.parameters, form.structure, svec=False)
-            scs = _backend.solve_and_certify(scs_form, "SCS",
-                                             dict(_backend.SOLVER_DEFAULTS["SCS"]),
-                                             margin_tol=1e-9)
+            scs_form = _solve.Formulation(form.method, form.r, form.n, form.m, form.data,
+                                          form.parameters, form.structure, svec=False)
+            scs = _solve.solve_and_certify(scs_form, _solve.SolveOptions.parse("SCS"),
+                                           margin_tol=1e-9)
             assert scs.verdict != FEASIBLE
         elif out.verdict == FEASIBLE:
             assert out.objective < 0
@@ -215,8 +213,8 @@ def test_scs_verdicts_are_certified_and_agree_with_clarabel():
     seen = set()
     for method in methods.REGION_METHODS:
         for a, b in ((0.0, 1.0), (10.0, 2.0), (10.0, 0.6)):
-            d = tsf.designs.design_method(method, FAMILY(a, b), solver="SCS")
-            ref = tsf.designs.design_method(method, FAMILY(a, b))
+            d = tsf.designs.design_method(method, FAMILY(a, b), 0.04, 1.0, solver="SCS")
+            ref = tsf.designs.design_method(method, FAMILY(a, b), 0.04, 1.0)
             assert ref.verdict != UNDECIDED
             assert d.verdict in (ref.verdict, UNDECIDED), (method, a, b, d.message)
             seen.add(d.verdict)
@@ -235,9 +233,18 @@ def test_design_verdict_fields():
 def test_solver_error_is_undecided():
     d = tsf.design_global(FAMILY(10.0, 2.0), 0.04, 1.0, solver_options={"max_iter": 1})
     assert d.verdict in (UNDECIDED, INFEASIBLE)
-    bad = _backend.solve_and_certify(formulation("global", FAMILY(10.0, 2.0)),
-                                     _backend.CLARABEL, {"no_such_option": 1},
-                                     margin_tol=1e-9)
+    def broken(*args, **kwargs):
+        raise RuntimeError("the solver crashed")
+
+    _solve.clear_cache()
+    real = _solve.fast_path.run_clarabel
+    _solve.fast_path.run_clarabel = broken
+    try:
+        bad = _solve.solve_and_certify(formulation("global", FAMILY(10.0, 2.0)), opts(),
+                                       margin_tol=1e-9)
+    finally:
+        _solve.fast_path.run_clarabel = real
+        _solve.clear_cache()
     assert bad.status == "solver_error" and bad.verdict == UNDECIDED
     assert "no dual multipliers" in bad.message
 
@@ -255,7 +262,7 @@ def test_local_designs_are_feasible_or_undecided(design_l):
 def test_grid_records_the_verdict_of_every_point():
     g = tsf.regions.feasibility_grid(FAMILY, [0.0, 10.0], [1.0, 1.6, 2.0], certify=False)
     for m in g.methods:
-        assert set(np.unique(g.verdict[m])) <= set(VERDICTS)
+        assert set(np.unique(g.verdict[m])) <= set(DESIGN_VERDICTS)
         np.testing.assert_array_equal(g.verdict[m] == FEASIBLE, g.feasible[m])
         assert sum(g.counts(m).values()) == 6
         np.testing.assert_array_equal(g.undecided(m), g.verdict[m] == UNDECIDED)
@@ -270,13 +277,14 @@ def test_frontier_is_a_certified_bracket(monkeypatch):
     for m in f.methods:
         for i, a in enumerate(f.a):
             assert f.status[m][i] == "bracketed"
-            assert tsf.regions.design_method(m, FAMILY(a, f.b_lo[m][i])).verdict == FEASIBLE
-            assert tsf.regions.design_method(m, FAMILY(a, f.b_hi[m][i])).verdict == \
+            assert tsf.designs.design_method(m, FAMILY(a, f.b_lo[m][i]), 0.04, 1.0).verdict \
+                == FEASIBLE
+            assert tsf.designs.design_method(m, FAMILY(a, f.b_hi[m][i]), 0.04, 1.0).verdict == \
                 INFEASIBLE
         assert f.n_undecided[m].shape == (2,)
     # undecided points are never taken as the upper end: with every non-feasible
     # verdict made undecided, no bracket is certified
-    real = tsf.regions.design_method
+    real = tsf.designs.design_method
 
     def undecided(*args, **kwargs):
         d = real(*args, **kwargs)
@@ -285,7 +293,7 @@ def test_frontier_is_a_certified_bracket(monkeypatch):
             d = dataclasses.replace(d, verdict=UNDECIDED)
         return d
 
-    monkeypatch.setattr(tsf.regions, "design_method", undecided)
+    monkeypatch.setattr(tsf.designs, "design_method", undecided)
     g = tsf.regions.frontier(FAMILY, [10.0], ["global"], tol=0.05, certify=False)
     assert g.status["global"][0] == "unbracketed" and np.isnan(g.b_hi["global"][0])
     assert 1 <= g.n_undecided["global"][0] < g.n_designs
@@ -365,7 +373,7 @@ def test_sweeps_use_the_coefficient_map_and_keep_their_verdicts(monkeypatch):
     tsf.clear_problem_cache()
     bs = (1.9, 1.95, 2.0, 1.92, 1.97)
     mapped = [tsf.design_global(FAMILY(10.0, b), 0.04, 1.0).verdict for b in bs]
-    monkeypatch.setattr(_backend, "COEF_MAP_AFTER", 10 ** 9)
+    monkeypatch.setattr(_solve.problem, "COEF_MAP_AFTER", 10 ** 9)
     tsf.clear_problem_cache()
     direct = [tsf.design_global(FAMILY(10.0, b), 0.04, 1.0).verdict for b in bs]
     assert mapped == direct and set(direct) == {INFEASIBLE}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import local
+from tsfuzzy import certificates, local
 
 EX = tsf.examples.doa_example()
 WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
@@ -29,7 +29,7 @@ def test_paper_parameters_with_L_feasible_and_certified(design_l):
     assert d.objective == d.log_det_H
     assert np.any(d.L != 0)
     # the certificate re-evaluated independently here agrees
-    fams = local.evaluate_local_blocks(EX.model, d.variables, d.alpha, d.phi, d.mu,
+    fams = certificates.evaluate_local_blocks(EX.model, d.variables, d.alpha, d.phi, d.mu,
                                        d.xbar, d.zeta)
     worst = {f: max(np.linalg.eigvalsh(0.5 * (G + G.T)).max() for _, G in blocks)
              for f, blocks in fams.items()}
@@ -62,7 +62,7 @@ def test_derivative_gain_enlarges_the_ellipse(design_l, design_nol):
 
 
 def test_block_counts(design_l):
-    fams = local.evaluate_local_blocks(EX.model, design_l.variables, 0.006, 28.5, 0.83,
+    fams = certificates.evaluate_local_blocks(EX.model, design_l.variables, 0.006, 28.5, 0.83,
                                        EX.xbar, EX.zeta)
     r, n, p, s = 2, 2, 2, 2
     assert len(fams["omega1"]) == r * n
@@ -79,7 +79,7 @@ def test_blocks_are_symmetric_on_random_variables():
     V = {"T": np.stack([sym(rng.normal(size=(n, n))) for _ in range(r)]),
          "R": rng.normal(size=(n, n)), "S": rng.normal(size=(r, m, n)),
          "U": rng.normal(size=(r, m, n)), "H": sym(rng.normal(size=(n, n)))}
-    fams = local.evaluate_local_blocks(EX.model, V, 0.1, 2.0, 0.5, EX.xbar, EX.zeta)
+    fams = certificates.evaluate_local_blocks(EX.model, V, 0.1, 2.0, 0.5, EX.xbar, EX.zeta)
     for f, blocks in fams.items():
         for label, G in blocks:
             np.testing.assert_allclose(G, G.T, atol=1e-12, err_msg=f"{f} {label}")
@@ -94,7 +94,7 @@ def test_q_block_matches_formula():
     A, B = EX.model.A, EX.model.B
     phi, mu = 2.0, 0.5
     verts = tsf.derivative_vertices(-phi, phi, r=2)
-    blocks = local.local_blocks({"T": T, "R": R, "S": list(S), "U": list(U),
+    blocks = tsf.lmis.local_blocks({"T": T, "R": R, "S": list(S), "U": list(U),
                                  "H": np.eye(n)}, list(A), list(B), 0.1,
                                 np.full(r, phi), np.full(r, mu), EX.xbar, EX.zeta, verts,
                                 np.block)["Q"]
@@ -110,13 +110,21 @@ def test_q_block_matches_formula():
     np.testing.assert_allclose(lab["Q[0,0,v0,q0,l1]"], q(0, 0))
 
 
-def test_solver_failure_is_reported_not_raised():
+def test_solver_failure_is_reported_not_raised(monkeypatch):
     d = tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta,
                          solver_options={"max_iter": 1}, **WITH_L)
     assert not d.feasible
     assert d.message
-    d = tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta,
+    with pytest.raises(ValueError, match="no_such_option"):
+        tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta,
                          solver_options={"no_such_option": 1}, **WITH_L)
+
+    def crash(*args, **kwargs):
+        raise RuntimeError("the solver crashed")
+
+    from tsfuzzy._solve import cvxpy_path
+    monkeypatch.setattr(cvxpy_path.CvxpyProblem, "solve", crash)
+    d = tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta, **WITH_L)
     assert not d.feasible
     assert d.status == "solver_error"
     assert "solver failed" in d.message
@@ -183,13 +191,13 @@ def test_type_errors():
 
 
 def test_public_docstrings_document_every_argument():
-    from tsfuzzy import doa, simulation
+    from tsfuzzy import certificates, doa, lmis, simulation
 
-    fns = [local.design_local, local.evaluate_local_blocks, local.gain_form_margins,
-           local.check_local_inputs, local.local_blocks,
+    fns = [local.design_local, certificates.evaluate_local_blocks,
+           certificates.gain_form_margins, local.check_local_inputs, lmis.local_blocks,
            simulation.solve_hdot, simulation.closed_loop, simulation.simulate,
-           simulation.loop_matrix, doa.level_set, doa.area_convergence, doa.audit,
-           doa.lyapunov_values, doa.lyapunov_derivative]
+           simulation.loop_matrix, doa.level_set, doa.area_convergence, certificates.audit,
+           doa.lyapunov_values, certificates.lyapunov_derivative]
     for fn in fns:
         doc = inspect.getdoc(fn)
         assert doc and "Returns" in doc, fn.__name__
@@ -205,4 +213,4 @@ def test_scaled_corners_let_clarabel_end_optimal(design_l, design_nol):
     # certificate re-evaluates the unscaled blocks) but lets Clarabel reach its default
     # accuracy on the paper's example
     assert design_l.status == "optimal" and design_nol.status == "optimal"
-    assert local.SOLVER_DEFAULTS == {"max_step_fraction": 0.95}
+    assert design_l.options.settings == (("max_step_fraction", 0.95),)

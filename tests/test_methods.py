@@ -21,7 +21,7 @@ FAMILY = tsf.examples.stabilization_example
 @pytest.mark.parametrize("name", methods.REGION_METHODS)
 def test_registry_matches_the_designs(name):
     spec = methods.get(name)
-    d = tsf.designs.design_method(name, FAMILY(0.0, 1.0))
+    d = tsf.designs.design_method(name, FAMILY(0.0, 1.0), 0.04, 1.0)
     assert d.method == name and d.feasible
     assert set(d.variables) == {s.name for s in spec.variables(2, 2, 1)}
     K, L, P = spec.recover(d.variables, 2, 2, 1)
@@ -51,7 +51,6 @@ def test_registry_matches_the_local_design(name):
 def test_labels_of_plots_and_tables_come_from_the_registry():
     for name in methods.REGION_METHODS:
         assert tsf.plots.REGION_STYLES[name]["label"] == methods.METHODS[name].legend
-    assert tsf.regions.METHODS == methods.REGION_METHODS
     assert [methods.label(m) for m in methods.REGION_METHODS] == [
         "quadratic PDC", "FLF PDC, null-sum", "Theorem 2 without L", "Theorem 2"]
 

@@ -24,8 +24,8 @@ def test_q_forms_change_only_the_q_blocks_as_documented():
     A, B = list(MODEL.A), list(MODEL.B)
     phi, mu = np.full(2, 28.5), np.full(2, 0.83)
     verts = tsf.derivative_vertices(-phi, phi)
-    fam = {form: tsf.local.local_blocks(V, A, B, 0.006, phi, mu, XBAR, ZETA, verts, np.block,
-                                        q_form=form) for form in tsf.local.Q_FORMS}
+    fam = {form: tsf.lmis.local_blocks(V, A, B, 0.006, phi, mu, XBAR, ZETA, verts, np.block,
+                                        q_form=form) for form in tsf.lmis.Q_FORMS}
     base, nomu, pdc = (dict(fam[f]["Q"]) for f in ("statement", "no-mu", "pdc"))
     label = "Q[0,0,v0,q0,l0]"
     # the corner
@@ -49,7 +49,7 @@ def test_x_corner_options():
     phi, mu = np.full(2, 28.5), np.full(2, 0.83)
     verts = tsf.derivative_vertices(-phi, phi)
     for corner, value in (("(1-mu)^2", (1 - 0.83) ** 2), ("1-mu^2", 1 - 0.83 ** 2)):
-        fam = tsf.local.local_blocks(V, list(MODEL.A), list(MODEL.B), 0.006, phi, mu, XBAR,
+        fam = tsf.lmis.local_blocks(V, list(MODEL.A), list(MODEL.B), 0.006, phi, mu, XBAR,
                                      ZETA, verts, np.block, x_corner=corner)
         assert all(blk[-1, -1] == pytest.approx(-value) for _, blk in fam["X"])
 
@@ -58,18 +58,18 @@ def test_design_local_certifies_the_variant_it_solves():
     d = tsf.design_local(MODEL, 0.006, 28.5, 0.83, BOX25, ZETA, q_form="pdc",
                          x_corner="1-mu^2")
     assert d.feasible
-    fam = tsf.local.evaluate_local_blocks(MODEL, d.variables, 0.006, 28.5, 0.83, BOX25, ZETA,
+    fam = tsf.certificates.evaluate_local_blocks(MODEL, d.variables, 0.006, 28.5, 0.83, BOX25, ZETA,
                                           q_form="pdc", x_corner="1-mu^2")
     assert max(np.linalg.eigvalsh(b).max() for _, b in fam["Q"]) <= d.tol
     # the variant's design need not satisfy the statement's Q blocks
-    stated = tsf.local.evaluate_local_blocks(MODEL, d.variables, 0.006, 28.5, 0.83, BOX25,
+    stated = tsf.certificates.evaluate_local_blocks(MODEL, d.variables, 0.006, 28.5, 0.83, BOX25,
                                              ZETA)
     assert max(np.linalg.eigvalsh(b).max() for _, b in stated["Q"]) > d.tol
 
 
 def test_default_reading_is_the_statement():
-    a = tsf.local.gain_form_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA)
-    b = tsf.local.gain_form_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA,
+    a = tsf.certificates.gain_form_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA)
+    b = tsf.certificates.gain_form_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA,
                                     q_form="statement", x_corner="(1-mu)^2")
     assert a == b
 
@@ -103,7 +103,7 @@ def test_common_ellipse_is_inside_every_inverse():
 
 def test_rounding_margins_are_below_the_unperturbed_values():
     P_sym = 0.5 * (P_P + P_P.transpose(0, 2, 1))
-    plain = tsf.local.gain_form_margins(MODEL, K_P, L_P, P_sym, 28.5, 0.83, XBAR, ZETA,
+    plain = tsf.certificates.gain_form_margins(MODEL, K_P, L_P, P_sym, 28.5, 0.83, XBAR, ZETA,
                                         by_block=True)
     low = readings.rounding_margins(MODEL, K_P, L_P, P_sym, 28.5, 0.83, XBAR, ZETA, n=30)
     for fam in plain:
@@ -117,7 +117,7 @@ def test_bad_input():
     with pytest.raises(ValueError, match="q_form must be one of"):
         tsf.design_local(MODEL, 0.006, 28.5, 0.83, XBAR, ZETA, q_form="other")
     with pytest.raises(ValueError, match="x_corner must be one of"):
-        tsf.local.gain_form_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA,
+        tsf.certificates.gain_form_margins(MODEL, K_P, L_P, P_P, 28.5, 0.83, XBAR, ZETA,
                                     x_corner="1-mu")
     with pytest.raises(ValueError, match="q_form must be one of"):
         readings.Reading("x", XBAR, q_form="none")

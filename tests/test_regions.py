@@ -42,15 +42,15 @@ def direct(method, a, b):
 # -- the grid ---------------------------------------------------------------------------------
 
 def test_grid_shapes(small_grid):
-    assert small_grid.methods == regions.METHODS
-    for m in regions.METHODS:
+    assert small_grid.methods == tsf.methods.REGION_METHODS
+    for m in tsf.methods.REGION_METHODS:
         assert small_grid.feasible[m].shape == (3, 3)
         assert small_grid.feasible[m].dtype == bool
         assert small_grid.margin[m].shape == (3, 3)
     assert small_grid.n_designs == 4 * 9
 
 
-@pytest.mark.parametrize("method", regions.METHODS)
+@pytest.mark.parametrize("method", tsf.methods.REGION_METHODS)
 def test_grid_agrees_with_direct_designs(small_grid, method):
     for i, a in enumerate(A_SMALL):
         for j, b in enumerate(B_SMALL):
@@ -60,7 +60,7 @@ def test_grid_agrees_with_direct_designs(small_grid, method):
 
 
 def test_grid_certificates(small_grid):
-    for m in regions.METHODS:
+    for m in tsf.methods.REGION_METHODS:
         f = small_grid.feasible[m]
         np.testing.assert_array_equal(small_grid.certified[m], f)
         assert np.all(small_grid.max_decrease[m][f] < 0)
@@ -69,7 +69,7 @@ def test_grid_certificates(small_grid):
 
 
 def test_grid_nesting_and_helpers(small_grid):
-    for weak, strong in zip(regions.METHODS, regions.METHODS[1:]):
+    for weak, strong in zip(tsf.methods.REGION_METHODS, tsf.methods.REGION_METHODS[1:]):
         assert small_grid.nested(weak, strong)
     assert small_grid.count("global") >= small_grid.count("quadratic")
     # (a, b) = (10, 1.65): only the derivative gain reaches it (see chapter 4)
@@ -97,7 +97,7 @@ def test_process_pool_gives_the_serial_grid():
     serial = regions.feasibility_grid(FAMILY, a, b, n_samples=20)
     with ProcessPoolExecutor(2) as pool:
         parallel = regions.feasibility_grid(FAMILY, a, b, n_samples=20, executor=pool)
-    for m in regions.METHODS:
+    for m in tsf.methods.REGION_METHODS:
         np.testing.assert_array_equal(parallel.feasible[m], serial.feasible[m])
         np.testing.assert_array_equal(parallel.certified[m], serial.certified[m])
         np.testing.assert_allclose(parallel.margin[m], serial.margin[m], atol=1e-8)
@@ -135,13 +135,13 @@ def test_bisection_endpoints_are_what_they_claim(small_frontier):
 
 def test_frontier_is_monotone_in_method_strength(small_frontier):
     tol = small_frontier.tol
-    for weak, strong in zip(regions.METHODS, regions.METHODS[1:]):
+    for weak, strong in zip(tsf.methods.REGION_METHODS, tsf.methods.REGION_METHODS[1:]):
         assert np.all(small_frontier.b_max[weak] <= small_frontier.b_max[strong] + tol)
 
 
 def test_frontier_agrees_with_grid(small_grid, small_frontier):
     B = np.broadcast_to(B_SMALL, (A_SMALL.size, B_SMALL.size))
-    for m in regions.METHODS:
+    for m in tsf.methods.REGION_METHODS:
         bmax = small_frontier.b_max[m][:, None]
         clear = np.abs(B - bmax) > small_frontier.tol
         np.testing.assert_array_equal(small_grid.feasible[m][clear], (B <= bmax)[clear])
@@ -203,7 +203,7 @@ def test_frontier_bad_input(kwargs, exc, match):
 
 def test_design_method_rejects_unknown_names():
     with pytest.raises(ValueError, match="unknown method"):
-        regions.design_method("lyapunov", FAMILY(0.0, 1.0))
+        tsf.designs.design_method("lyapunov", FAMILY(0.0, 1.0))
 
 
 # -- the plotting helpers ---------------------------------------------------------------------
@@ -227,7 +227,7 @@ def test_plot_helpers_return_their_axes(small_grid, small_frontier):
 def test_public_docstrings_document_every_argument():
     import inspect
 
-    for fn in (regions.feasibility_grid, regions.frontier, regions.design_method,
+    for fn in (regions.feasibility_grid, regions.frontier, tsf.designs.design_method,
                tsf.plots.plot_feasibility_grid, tsf.plots.plot_frontier):
         doc = inspect.getdoc(fn)
         for name in inspect.signature(fn).parameters:

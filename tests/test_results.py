@@ -6,9 +6,9 @@ import tsfuzzy as tsf
 from tsfuzzy import results
 
 
-def test_a_design_without_numbers_refuses_to_evaluate_gains():
+def test_a_design_without_numbers_refuses_to_evaluate_gains(broken_solver):
     model = tsf.examples.stabilization_example(0.0, 1.0)
-    d = tsf.design_quadratic(model, solver_options={"no_such_option": 1})
+    d = tsf.design_quadratic(model)
     assert not d.has_gains and not d.feasible
     with pytest.raises(ValueError, match="no gains"):
         d.require_gains()
@@ -29,8 +29,6 @@ def test_local_design_is_a_design_with_its_extras():
     assert "LocalDesign" in repr(d)
 
 
-def test_tolerances_are_reexported_where_they_were():
-    assert tsf.designs.MARGIN_TOL == results.MARGIN_TOL == 1e-9
-    assert tsf.local.EPS == results.EPS and tsf.local.FAMILY_TOL == results.FAMILY_TOL
-    assert tsf.local.LocalDesign is results.LocalDesign
-    assert tsf.designs.Design is tsf.Design is results.Design
+def test_tolerances_and_classes_have_one_home():
+    assert results.MARGIN_TOL == 1e-9 and results.EPS == 1e-6 and results.FAMILY_TOL == 1e-7
+    assert tsf.Design is results.Design and tsf.LocalDesign is results.LocalDesign

@@ -20,10 +20,10 @@ plots         plotting helpers for the chapters (each takes and returns an ``ax`
 examples      the models of the paper's numerical examples
 verdicts      the verdict words of the book's claims, from their evidence
 
-Every design goes through one private backend (``tsfuzzy._backend``): one cache of
-compiled problems, one solve path (Clarabel by default, any installed cvxpy solver with
-``solver=``), and one pair of numpy certificates in ``tsfuzzy._certify``, which imports no
-solver: ``"feasible"`` when the blocks re-evaluated at the returned numbers pass the
+Every design goes through one private solve layer (``tsfuzzy._solve``): options checked
+once (``SolveOptions``), one cache of compiled problems, three recorded paths to the
+solver (Clarabel by default, any installed cvxpy solver with ``solver=``), and one pair of
+numpy certificates in ``tsfuzzy._certify``, which imports no solver: ``"feasible"`` when the blocks re-evaluated at the returned numbers pass the
 acceptance rule, ``"infeasible"`` when the solver's dual multipliers pass a Farkas check,
 ``"undecided"`` otherwise (``Design.verdict``).
 """

@@ -3,8 +3,9 @@
 A design's verdict is decided here, from numbers only, never from a solver's status:
 
 * **feasible**: the LMI blocks re-evaluated with numpy at the returned decision
-  variables (:func:`evaluate`, :func:`margins`) pass the acceptance rule of
-  ``tsfuzzy._backend`` (every strict block's largest eigenvalue below ``-margin_tol``);
+  variables (:func:`evaluate`, :func:`margins`) pass the acceptance rule
+  (:func:`accept`: every strict block's largest eigenvalue below ``-margin_tol``, every
+  other block's at most ``tol``);
 * **infeasible**: a *Farkas certificate* built from the solver's dual multipliers
   (:func:`farkas`) proves that no decision variables make the blocks negative definite;
 * **undecided**: neither.
@@ -26,7 +27,7 @@ sum_j x_j * 0 >= 0``, yet every term is ``<= 0`` (``Z_k >= 0`` and ``F_k(x) <= 0
 term of the block of item 3 is ``< 0`` (a nonzero ``Z_k >= 0`` against ``F_k(x) < 0``): a
 contradiction, so no such ``x`` exists. (This is the easy half of the theorem of the
 alternative for LMIs; see Boyd et al., *Linear Matrix Inequalities in System and Control
-Theory*, section 2.6.1.) The bounded form the backend solves (minimise ``t`` with every
+Theory*, section 2.6.1.) The bounded form the solve layer poses (minimise ``t`` with every
 block ``F_k(x) <= t I`` and the entries of ``x`` in ``[-1, 1]``) hands such ``Z_k`` back as
 the dual multipliers of its block constraints when ``t* = 0``: its dual asks
 ``sum_k tr Z_k = 1`` and, once the box multipliers vanish, exactly item 1.
@@ -132,6 +133,66 @@ def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
 
 
 # -- blocks as affine functions of the decision coordinates -----------------------------
+
+def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n: int,
+                   m: int, coefficients: Coefficients | None = None) -> tuple[dict, dict]:
+    """``(block_margins, family_margins)``: every block's largest eigenvalue at
+    ``values``, labelled (with its family when the method has several), and the
+    largest per family.
+
+    With ``coefficients`` (the blocks of a one-family method at ``data``, as
+    :meth:`Coefficients.of_method` or a :class:`CoefficientMap` gives them) the blocks
+    are evaluated from them (:meth:`Coefficients.top_eigenvalues`), the same numbers up
+    to rounding and faster in a sweep; otherwise the block functions are evaluated.
+    """
+    if coefficients is not None and len(method.strict) == 1 and not method.local:
+        top = coefficients.top_eigenvalues(
+            decision_vector(values, method.variables(r, n, m)))
+        blocks = {lab: float(v) for lab, v in zip(coefficients.labels, top, strict=True)}
+        return blocks, {method.strict[0]: max(blocks.values())}
+    families = evaluate(method, values, data, r, n, m)
+    grouped = len(families) > 1
+    blocks_out: dict = {}
+    fam_out: dict = {}
+    for fam, blocks in families.items():
+        bm = margins(blocks)
+        blocks_out.update({(lab.in_group(fam) if grouped else lab): v
+                           for lab, v in bm.items()})
+        fam_out[fam] = max(bm.values()) if bm else float("-inf")
+    return blocks_out, fam_out
+
+
+def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *,
+           margin_tol: float, tol: float, status: str) -> tuple[bool, float, str]:
+    """The acceptance rule of the book: ``(feasible, margin, message)``.
+
+    A block of a *strict* family (chapter 4's eq-theo-suff, the baselines, the strict
+    part of Theorem 3) must have its largest eigenvalue ``< -margin_tol``; a block of
+    any other family (Theorem 3's eq-omega1, eq-qii / eq-qij, eq-xiuq, eq-lyapqf) must
+    have it ``<= tol``. ``margin`` is the largest eigenvalue over the strict families;
+    ``message`` says which block fails ("" if none). The solver's ``status`` is only
+    quoted.
+    """
+    strict = [f for f in family_margins if f in method.strict]
+    margin = max(family_margins[f] for f in strict)
+
+    def family(label: BlockLabel) -> str:
+        return label.group if label.group is not None else method.strict[0]
+
+    worst = max((lab for lab in block_margins if family(lab) in strict),
+                key=block_margins.get)
+    loose = [f for f in family_margins
+             if f not in method.strict and family_margins[f] > tol]
+    if not margin < -margin_tol:
+        return False, margin, (f"not certified feasible: the largest LMI eigenvalue is "
+                               f"{margin:.3g} (block {worst}) with solver status {status}; "
+                               f"feasibility needs < {-margin_tol:g}")
+    if loose:
+        return False, margin, ("not certified feasible: " + ", ".join(
+            f"{f} margin {family_margins[f]:.3g}" for f in loose)
+            + f" > tol = {tol:g} (solver status {status})")
+    return True, margin, ""
+
 
 class Affine:
     """A batch of matrices ``c[0] + sum_k x_k c[1 + k]``: an affine matrix of ``x``.
@@ -252,6 +313,23 @@ def group_variables(specs: list[VariableSpec], make: Any) -> dict:
     return V
 
 
+def decision_vector(values: dict, specs: list[VariableSpec]) -> np.ndarray:
+    """The decision coordinates of ``values`` in the layout of :func:`variable_layout`
+    (the inverse of :func:`affine_variables`): a symmetric variable by its upper
+    triangle, any other by its entries in column-major order."""
+    offsets, nx = variable_layout(specs)
+    x = np.empty(nx)
+    for spec, (o, size) in zip(specs, offsets, strict=True):
+        v = values[spec.name]
+        v = np.asarray(v if spec.index is None else v[spec.index], dtype=float)
+        if spec.symmetric:
+            ii, jj, _ = svec_index(spec.shape[0])
+            x[o:o + size] = v[ii, jj]
+        else:
+            x[o:o + size] = v.ravel(order="F")
+    return x
+
+
 def affine_variables(specs: list[VariableSpec]) -> dict:
     """The decision variables as :class:`Affine` matrices of the decision vector."""
     offsets, nx = variable_layout(specs)
@@ -348,6 +426,21 @@ class Coefficients:
         for s, (_, rows) in self.groups.items():
             ii, jj, _ = svec_index(s)
             self.diag[rows[:, ii == jj]] = True
+
+    def top_eigenvalues(self, x: np.ndarray) -> np.ndarray:
+        """The largest eigenvalue of every block's symmetric part at the decision vector
+        ``x`` (the blocks re-evaluated with numpy from their coefficients), shape
+        ``(nblocks,)``."""
+        y = self.A @ x + self.b0
+        top = np.empty(len(self.sizes))
+        for s, (idx, rows) in self.groups.items():
+            ii, jj, w = svec_index(s)
+            vals = y[rows] / w
+            S = np.zeros((len(idx), s, s))
+            S[:, ii, jj] = vals
+            S[:, jj, ii] = vals
+            top[idx] = np.linalg.eigvalsh(S)[:, -1]
+        return top
 
     @classmethod
     def of_method(cls, method: _methods.Method, data: dict, r: int, n: int,

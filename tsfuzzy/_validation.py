@@ -88,15 +88,6 @@ def integer(name: str, value: Any, minimum: int = 0) -> int:
     return int(value)
 
 
-def check_model(value: Any, name: str = "model") -> Any:
-    """Return ``value`` if it is a :class:`tsfuzzy.models.TSModel`, or raise ``TypeError``."""
-    from .models import TSModel  # models imports this module: resolve at call time
-
-    if not isinstance(value, TSModel):
-        raise TypeError(f"{name} must be a tsfuzzy.TSModel, got {type(value).__name__}")
-    return value
-
-
 def boolean(name: str, value: Any) -> bool:
     """Return ``value`` as a ``bool`` (numpy booleans accepted), or raise ``TypeError``."""
     if not isinstance(value, (bool, np.bool_)):
@@ -200,8 +191,8 @@ def lyapunov_matrices(model: Any, P: Any) -> np.ndarray:
 
 def local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
                  derivative_gain: bool) -> tuple:
-    """Theorem 3's data, validated and broadcast (see :func:`tsfuzzy.local.check_local_inputs`)."""
-    model = check_model(model)
+    """Theorem 3's data, validated and broadcast (see :func:`tsfuzzy.local.check_local_inputs`);
+    ``model`` is already checked (:func:`tsfuzzy.models.check_model`)."""
     r, n = model.r, model.n
     phi = positive_vector("phi", phi, r)
     if derivative_gain:

@@ -24,16 +24,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _backend, _certify, _validation, lmis
+from . import _certify, _validation, lmis
 from . import methods as _methods
 from .doa import level_set
-from .models import TSModel, blend
+from .models import TSModel, blend, check_model
 from .polytope import derivative_vertices
 from .results import AuditResult, DecreaseCheck, Design
 from .simulation import AlgebraicLoopError, Gains, closed_loop_field
 
 __all__ = [
-    "FAMILIES",
     "audit",
     "check_decrease",
     "evaluate_blocks",
@@ -85,8 +84,8 @@ def evaluate_blocks(method: str, model: TSModel, variables: dict[str, np.ndarray
     True
     """
     spec = _methods.get(method, _methods.REGION_METHODS)
-    model = _validation.check_model(model)
-    data = _backend.model_data(model, alpha)
+    model = check_model(model)
+    data = _methods.model_data(model, alpha)
     data.update(vertices=vertices, phi=phi)
     blocks = _certify.evaluate(spec, variables, data, model.r, model.n, model.m)
     return blocks[method]
@@ -134,11 +133,12 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     {'theo_suff': 8, 'omega1': 4, 'Q': 24, 'X': 8, 'lyapQF': 2}
     """
     has_u = "U" in variables
-    model, phi, mu, xbar, zeta = _validation.local_inputs(model, phi, mu, xbar, zeta, has_u)
+    model, phi, mu, xbar, zeta = _validation.local_inputs(check_model(model), phi, mu, xbar,
+                                                          zeta, has_u)
     alpha = _validation.positive_scalar("alpha", alpha)
     spec = _methods.get("local" if has_u else "local-noL")
     q_form, x_corner = lmis.check_reading(q_form, x_corner)
-    data = dict(_backend.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
+    data = dict(_methods.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                 vertices=derivative_vertices(-phi, phi), q_form=q_form, x_corner=x_corner)
     out = _certify.evaluate(spec, variables, data, model.r, model.n, model.m)
     return {f: out[f] for f in FAMILIES}
@@ -209,7 +209,7 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
     >>> len(by_block["omega1"])
     4
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     r, n, m = model.r, model.n, model.m
     K = _validation.real_array("K", K)
     L = _validation.real_array("L", L)
@@ -218,7 +218,8 @@ def gain_form_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
         if arr.shape != shape:
             raise ValueError(f"{name} must have shape {shape}, got shape {arr.shape}")
     has_l = bool(np.any(L != 0))
-    model, phi, mu, xbar, zeta = _validation.local_inputs(model, phi, mu, xbar, zeta, has_l)
+    model, phi, mu, xbar, zeta = _validation.local_inputs(check_model(model), phi, mu, xbar,
+                                                          zeta, has_l)
     V = {"T": list(P), "R": np.eye(n), "S": list(K), "H": np.zeros((n, n))}
     if has_l:
         V["U"] = list(L)
@@ -357,7 +358,7 @@ def lyapunov_derivative(model: TSModel, K: Any, L: Any = None, P: Any = None,
     >>> vdot.shape, float(vdot[0]), bool(vdot[1] < 0)
     ((2,), 0.0, True)
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L, P = _arrays(model, K, L, P)
     X = _validation.real_array("X", X)
     if X.ndim != 2 or X.shape[1] != model.n:
@@ -430,7 +431,7 @@ def audit(model: TSModel, K: Any, L: Any = None, P: Any = None, phi: ArrayLike =
     >>> result.ok, result.inside_box, round(result.area, 2)
     (True, True, 14.77)
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L, P = _arrays(model, K, L, P)
     r = model.r
     if phi is None:

@@ -2,7 +2,7 @@
 
 Each design validates its arguments, states its condition (a method of
 :mod:`tsfuzzy.methods` with the model data) and hands it to the one solve-and-certify
-path of the package (``tsfuzzy._backend``): the condition is posed in a bounded form
+path of the package (``tsfuzzy._solve``): the condition is posed in a bounded form
 whose optimum measures how feasible it is,
 
 * every LMI block ``G`` is posed as ``G <= t I``; every entry of every decision variable
@@ -18,18 +18,29 @@ whose optimum measures how feasible it is,
   becomes a ``Design`` with ``feasible=False``, ``verdict="undecided"`` and the reason in
   ``message``.
 
-Large problems (at least ``tsfuzzy._backend.DIRECT_MIN_ENTRIES`` block entries, e.g.
-Theorem 2 with r = 3 rules and n = 4 states, or r = 5 and n = 2) are assembled for
-Clarabel directly and *stopped early*: Clarabel is stopped at the first iterate with
-``t < 0``, relative primal residual at most 1e-6 and duality gap at most 0.1 ``|t|``.
-Such a design has ``status`` ``"stopped_early"`` and is certified like any other; if its
-point fails the certificate, the problem is solved again to Clarabel's tolerances, so the
-stop never decides a verdict. Its ``objective`` and ``margin`` are those of that point,
-not of the optimum (``benchmarks/early_stop.py`` measures the margin kept against full
-solves), so they do not measure how feasible a large problem is and are not comparable
-across methods or bounds. ``solver_options={"early_stop": None}`` solves to Clarabel's
-tolerances (any solver accepts it); a number in (0, 1] sets the gap, and with Clarabel it
-asks for the stop on small problems too.
+The path to the solver is chosen by ``solver_options["path"]`` (default ``"auto"``) and
+recorded on the result (``Design.path``, with ``Design.fallback`` saying why another
+path than the one asked for was taken):
+
+* ``"fast"``: with Clarabel, a compiled problem is re-solved by applying cvxpy's stored
+  parameter-to-data map to the new data and calling Clarabel directly (``"auto"`` for
+  problems below ``tsfuzzy._solve.DIRECT_MIN_ENTRIES`` = 2000 block entries);
+* ``"direct"``: the conic data are assembled with numpy, without cvxpy, for Clarabel
+  (``"auto"`` for problems of at least 2000 block entries, e.g. Theorem 2 with r = 3
+  rules and n = 4 states, or r = 5 and n = 2). On this path Clarabel is by default
+  *stopped early*: at the first iterate with ``t < 0``, relative primal residual at most
+  1e-6 and duality gap at most 0.1 ``|t|``. Such a design has ``status``
+  ``"stopped_early"`` and is certified like any other; if its point fails the
+  certificate, the problem is solved again to Clarabel's tolerances, so the stop never
+  decides a verdict. Its ``objective`` and ``margin`` are those of that point, not of the
+  optimum (``benchmarks/early_stop.py`` measures the margin kept against full solves),
+  so they do not measure how feasible a large problem is and are not comparable across
+  methods or bounds;
+* ``"cvxpy"``: ``cvxpy.Problem.solve`` (any other solver always takes it).
+
+``solver_options={"early_stop": None}`` solves to Clarabel's tolerances on every path
+(any solver accepts it); a number in (0, 1] sets the gap, and asks for the stop on the
+fast path too; on the cvxpy path a number is refused (cvxpy cannot stop early).
 
 ``solver=`` picks any conic solver installed for cvxpy (Clarabel by default, SCS for a
 second opinion); both certificates are the same for all. SCS runs its bundled QDLDL
@@ -41,7 +52,7 @@ are zero, solver form) are compiled once and re-solved with new model data throu
 (through :func:`tsfuzzy.lmis.vertex_products`) are parameters too, so a sweep over
 ``phi`` or ``lower``/``upper`` compiles once.
 
-:func:`tsfuzzy.certificates.check_decrease` (importable from here too) is a second,
+:func:`tsfuzzy.certificates.check_decrease` is a second,
 sampling-based certificate that uses only the recovered ``K``, ``L`` and ``P``.
 """
 
@@ -53,17 +64,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _backend, _validation
+from . import _solve, _validation
 from . import methods as _methods
+from ._deprecated import moved
 from .lmis import vertex_products
-from .models import TSModel
+from .models import TSModel, check_model
 from .polytope import derivative_vertices
-from .results import MARGIN_TOL, DecreaseCheck, Design
+from .results import MARGIN_TOL, Design
 
 __all__ = [
-    "MARGIN_TOL",
-    "DecreaseCheck",
-    "Design",
     "clear_problem_cache",
     "design_flf_nullsum",
     "design_global",
@@ -73,17 +82,12 @@ __all__ = [
 ]
 
 
-# -- re-exported from tsfuzzy.certificates (which comes after the designs) --------------
-
-_FROM_CERTIFICATES = ("check_decrease", "evaluate_blocks")
-
-
-def __getattr__(name: str) -> Any:
-    if name in _FROM_CERTIFICATES:
-        from . import certificates
-
-        return getattr(certificates, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# names that lived here before (tsfuzzy._deprecated)
+__getattr__ = moved(__name__, {
+    "DecreaseCheck": "tsfuzzy.results:DecreaseCheck",
+    "check_decrease": "tsfuzzy.certificates:check_decrease",
+    "evaluate_blocks": "tsfuzzy.certificates:evaluate_blocks",
+})
 
 
 def clear_problem_cache() -> None:
@@ -96,7 +100,7 @@ def clear_problem_cache() -> None:
     >>> tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0)).feasible
     True
     """
-    _backend.clear_cache()
+    _solve.clear_cache()
 
 
 def problem_cache_info() -> tuple:
@@ -123,29 +127,28 @@ def problem_cache_info() -> tuple:
     >>> info.hits, info.misses, info.size
     (2, 1, 1)
     """
-    return _backend.cache_info()
+    return _solve.cache_info()
 
 
-def _solve(name: str, model: TSModel, data: dict, parameters: tuple[str, ...],
+def _pose_and_solve(name: str, model: TSModel, data: dict, parameters: tuple[str, ...],
            structure: tuple, solver: Any, solver_options: Any, margin_tol: float,
            start: float, alpha: float | None, vertices: np.ndarray | None) -> Design:
     """Pose a global condition in the bounded form, solve, certify, wrap in a Design."""
-    name_s = _backend.solver_name(solver)
-    opts = dict(_backend.SOLVER_DEFAULTS.get(name_s, {}))
-    opts.update(_validation.options("solver_options", solver_options))
-    form = _backend.Formulation(_methods.get(name), model.r, model.n, model.m, data,
-                                parameters, structure, svec=name_s == _backend.CLARABEL)
-    out = _backend.solve_and_certify(form, name_s, opts, margin_tol=margin_tol)
+    opts = _solve.SolveOptions.parse(solver, solver_options)
+    form = _solve.Formulation(_methods.get(name), model.r, model.n, model.m, data,
+                              parameters, structure, svec=opts.solver == _solve.CLARABEL)
+    out = _solve.solve_and_certify(form, opts, margin_tol=margin_tol)
     return Design(method=name, feasible=out.feasible, K=out.K, L=out.L, P=out.P,
                   margin=out.margin, status=out.status, solve_time=out.solve_time,
                   wall_time=time.perf_counter() - start, objective=out.objective,
                   variables=out.values, block_margins=out.block_margins,
                   message=out.message, alpha=alpha, vertices=vertices, model=model,
-                  verdict=out.verdict, infeasibility=out.infeasibility)
+                  verdict=out.verdict, infeasibility=out.infeasibility,
+                  options=out.options, path=out.path, fallback=out.fallback)
 
 
 def _common(model: Any, alpha: Any, margin_tol: Any) -> tuple[TSModel, float]:
-    model = _validation.check_model(model)
+    model = check_model(model)
     alpha = _validation.positive_scalar("alpha", alpha)
     _validation.positive_scalar("margin_tol", margin_tol)
     return model, alpha
@@ -168,11 +171,9 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
     solver : str, optional
         A cvxpy solver name (``cvxpy.installed_solvers()``, e.g. ``"SCS"``); Clarabel by
         default. Every solver's answer is certified by the same numpy rule.
-    solver_options : dict, optional
-        Keyword options for the solver (for SCS they update the defaults
-        ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``). Solves are cold-started
-        unless ``{"warm_start": True}`` is given. With Clarabel, ``"early_stop"``
-        (``None`` or a number in (0, 1]) sets the early stop of the module notes.
+    solver_options : dict or SolveOptions, optional
+        As in :func:`design_global`: the solver's settings, checked before the solve,
+        and tsfuzzy's ``"early_stop"`` and ``"path"``.
     margin_tol : float, optional
         The design is feasible if every block's largest eigenvalue is ``< -margin_tol``.
 
@@ -189,9 +190,9 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
     True
     """
     start = time.perf_counter()
-    model = _validation.check_model(model)
+    model = check_model(model)
     _validation.positive_scalar("margin_tol", margin_tol)
-    return _solve("quadratic", model, _backend.model_data(model, None), ("A", "B"), (),
+    return _pose_and_solve("quadratic", model, _methods.model_data(model, None), ("A", "B"), (),
                   solver, solver_options, margin_tol, start, None, None)
 
 
@@ -216,11 +217,9 @@ def design_flf_nullsum(model: TSModel, alpha: float, phi: ArrayLike, *,
     solver : str, optional
         A cvxpy solver name (``cvxpy.installed_solvers()``, e.g. ``"SCS"``); Clarabel by
         default. Every solver's answer is certified by the same numpy rule.
-    solver_options : dict, optional
-        Keyword options for the solver (for SCS they update the defaults
-        ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``). Solves are cold-started
-        unless ``{"warm_start": True}`` is given. With Clarabel, ``"early_stop"``
-        (``None`` or a number in (0, 1]) sets the early stop of the module notes.
+    solver_options : dict or SolveOptions, optional
+        As in :func:`design_global`: the solver's settings, checked before the solve,
+        and tsfuzzy's ``"early_stop"`` and ``"path"``.
     margin_tol : float, optional
 
     Returns
@@ -242,8 +241,8 @@ def design_flf_nullsum(model: TSModel, alpha: float, phi: ArrayLike, *,
     start = time.perf_counter()
     model, alpha = _common(model, alpha, margin_tol)
     phi = _validation.bound_vector("phi", phi, model.r, nonnegative=True)
-    data = dict(_backend.model_data(model, alpha), phi=phi)
-    return _solve("nullsum", model, data, ("A", "B", "aA", "aB", "alpha", "phi"), (),
+    data = dict(_methods.model_data(model, alpha), phi=phi)
+    return _pose_and_solve("nullsum", model, data, ("A", "B", "aA", "aB", "alpha", "phi"), (),
                   solver, solver_options, margin_tol, start, alpha,
                   derivative_vertices(-phi, phi))
 
@@ -276,11 +275,13 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
     solver : str, optional
         A cvxpy solver name (``cvxpy.installed_solvers()``, e.g. ``"SCS"``); Clarabel by
         default. Every solver's answer is certified by the same numpy rule.
-    solver_options : dict, optional
-        Keyword options for the solver (for SCS they update the defaults
-        ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``). Solves are cold-started
-        unless ``{"warm_start": True}`` is given. With Clarabel, ``"early_stop"``
-        (``None`` or a number in (0, 1]) sets the early stop of the module notes.
+    solver_options : dict or SolveOptions, optional
+        The solver's own settings, checked against the solver before the solve (an
+        unknown or refused one raises ``ValueError``); for SCS they update the defaults
+        ``eps_abs = eps_rel = 1e-6``, ``max_iters = 5000``, ``linear_solver = "qdldl"``.
+        tsfuzzy's ``"early_stop"`` (``None`` or a number in (0, 1], Clarabel only) and
+        ``"path"`` (``"auto"``, ``"cvxpy"``, ``"fast"``, ``"direct"``) are described in
+        the module notes. Solves are always cold-started (``warm_start`` is refused).
     margin_tol : float, optional
         Feasible iff every block's largest eigenvalue is ``< -margin_tol``.
 
@@ -329,33 +330,38 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
         lo = _validation.bound_vector("lower", _validation.real_array("lower", lower), r)
         up = _validation.bound_vector("upper", _validation.real_array("upper", upper), r)
     vertices = derivative_vertices(lo, up)
-    data = _backend.model_data(model, alpha)
+    data = _methods.model_data(model, alpha)
     # the vertex values are parameters too: only their zero pattern is structure, so a
     # sweep over phi (or lower/upper) re-solves one compiled problem
     data.update(vertices=vertices, weights=vertex_products(data["B"], data["aB"], vertices))
-    return _solve("global" if derivative_gain else "global-noL", model, data,
+    return _pose_and_solve("global" if derivative_gain else "global-noL", model, data,
                   ("A", "B", "aA", "aB", "alpha", "weights"),
                   (vertices.shape, (vertices != 0).tobytes()),
                   solver, solver_options, margin_tol, start, alpha, vertices)
 
 
-def design_method(method: str, model: TSModel, alpha: float = 0.04, phi: ArrayLike = 1.0,
-                  *, solver: str | None = None, solver_options: dict | None = None,
+def design_method(method: str, model: TSModel, alpha: float | None = None,
+                  phi: ArrayLike | None = None, *, solver: str | None = None,
+                  solver_options: dict | None = None,
                   margin_tol: float = MARGIN_TOL) -> Design:
     """Run the global design called ``method`` (a key of :data:`tsfuzzy.methods.REGION_METHODS`).
+
+    The same call as the method's own function, with the same defaults: ``alpha`` and
+    ``phi`` are required by every method but ``"quadratic"``, as by
+    :func:`design_global` and :func:`design_flf_nullsum`.
 
     Parameters
     ----------
     method : {"quadratic", "nullsum", "global-noL", "global"}
     model : TSModel
-    alpha : float, optional
-        The scalar of Theorem 1 (ignored by ``"quadratic"``).
-    phi : float or (r,) array_like, optional
-        Bounds ``|hdot_i| <= phi_i`` (ignored by ``"quadratic"``).
+    alpha : float
+        The scalar of Theorem 1 (required, except by ``"quadratic"``, which ignores it).
+    phi : float or (r,) array_like
+        Bounds ``|hdot_i| <= phi_i`` (required, except by ``"quadratic"``).
     solver : str, optional
         A cvxpy solver name; Clarabel by default.
-    solver_options : dict, optional
-        Keyword options for the solver.
+    solver_options : dict or SolveOptions, optional
+        As in :func:`design_global`.
     margin_tol : float, optional
         Feasible iff every block's largest eigenvalue is ``< -margin_tol``.
 
@@ -367,7 +373,8 @@ def design_method(method: str, model: TSModel, alpha: float = 0.04, phi: ArrayLi
     --------
     >>> import tsfuzzy as tsf
     >>> m = tsf.examples.stabilization_example(8.0, 1.6)
-    >>> [tsf.regions.design_method(k, m).feasible for k in tsf.regions.METHODS]
+    >>> [tsf.designs.design_method(k, m, 0.04, 1.0).feasible
+    ...  for k in tsf.methods.REGION_METHODS]
     [False, False, False, True]
     >>> tsf.designs.design_method("quadratic", tsf.examples.stabilization_example(0.0, 1.0),
     ...                           solver="SCS").feasible

@@ -24,8 +24,9 @@ from numpy.typing import ArrayLike
 from scipy import ndimage
 
 from . import _validation
+from ._deprecated import moved
 from ._validation import real_array
-from .models import TSModel
+from .models import TSModel, check_model
 
 __all__ = [
     "AreaStudy",
@@ -33,6 +34,7 @@ __all__ = [
     "area_convergence",
     "level_set",
     "lyapunov_values",
+    "ray_exit",
 ]
 
 _PAD = 1e9  # value of V just outside the box: the level-1 contour closes on the edge
@@ -65,7 +67,7 @@ def lyapunov_values(model: TSModel, P: Any, X: ArrayLike) -> np.ndarray:
     >>> np.round(tsf.doa.lyapunov_values(ex.model, P, [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), 3)
     array([0.   , 0.528, 0.174])
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     P = _validation.lyapunov_matrices(model, P)
     X = real_array("X", X)
     if X.ndim != 2 or X.shape[1] != model.n:
@@ -213,7 +215,7 @@ def level_set(model: TSModel, P: Any, xbar: ArrayLike, resolution: int = 401) ->
     import contourpy
     from matplotlib.path import Path
 
-    model = _validation.check_model(model)
+    model = check_model(model)
     if model.n != 2:
         raise ValueError(f"level_set works for n = 2 states only, this model has n = "
                          f"{model.n}")
@@ -320,14 +322,162 @@ def area_convergence(model: TSModel, P: Any, xbar: ArrayLike,
                      diff_cells=np.diff(ac), diff_polygon=np.diff(ap))
 
 
-# -- re-exported from tsfuzzy.certificates (which imports this module) ------------------
+# names that were served here before (tsfuzzy._deprecated); tsfuzzy.certificates, which
+# imports this module, is their home
+__getattr__ = moved(__name__, {
+    "AuditResult": "tsfuzzy.results:AuditResult",
+    "audit": "tsfuzzy.certificates:audit",
+    "lyapunov_derivative": "tsfuzzy.certificates:lyapunov_derivative",
+})
 
-_FROM_CERTIFICATES = ("AuditResult", "audit", "lyapunov_derivative")
 
+# -- where a ray leaves a level set -------------------------------------------------------
 
-def __getattr__(name: str) -> Any:
-    if name in _FROM_CERTIFICATES:
-        from . import certificates
+def ray_exit(model: TSModel | None, P: Any, directions: ArrayLike, level: float = 1.0, *,
+             xbar: ArrayLike | None = None, samples: int = 1600, refine: bool = True,
+             xtol: float = 1e-14) -> np.ndarray:
+    """Where rays from the origin first leave a level set ``{x : V(x) <= level}``.
 
-        return getattr(certificates, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    For each direction ``d`` (a row of ``directions``), the smallest ``s > 0`` with
+    ``V(s d) > level`` just beyond it, so that ``s d`` is where the ray leaves the set:
+
+    * quadratic, ``V(x) = x'Px`` with ``P`` of shape (n, n): in closed form,
+      ``s = sqrt(level / d'Pd)`` (``inf`` if ``d'Pd <= 0``: the ray never leaves);
+    * fuzzy, ``V(x) = x'P(h(x))x`` (:func:`lyapunov_values`) with ``P`` of shape
+      (r, n, n) or a design: ``V(s d)`` need not grow with ``s``, so it is sampled at
+      ``s_j = (j / samples) s_max``, ``j = 1, ..., samples``, and the first crossing is
+      refined by Brent's method (:func:`scipy.optimize.brentq`) between the last sample
+      with ``V <= level`` and the first with ``V > level`` (with ``refine=False`` that
+      first sample outside the set is returned, at most ``s_max / samples`` beyond the
+      crossing). An excursion above ``level`` narrower than the sampling step can be
+      missed. ``s_max`` is where the ray meets the box if ``xbar`` is given, otherwise
+      ``sqrt(level / (|d|^2 min_i lambda_min(P_i)))`` (beyond it ``V > level`` for every
+      ``h``).
+
+    With ``xbar`` the ray is cut at the box ``|x_k| <= xbar_k``: a ray that does not
+    leave the set inside the box gives the distance to the box.
+
+    Parameters
+    ----------
+    model : TSModel or None
+        With membership functions, for a fuzzy ``P``; may be None for a quadratic one.
+    P : (n, n) or (r, n, n) array_like, or a Design / Gains carrying ``P``
+        Symmetric matrix of a quadratic ``V``, or the Lyapunov matrices of a fuzzy one.
+    directions : (k, n) or (n,) array_like
+        Nonzero directions, one per row (not necessarily of unit length: the answer is
+        the multiple ``s`` of each).
+    level : float, optional
+        The level, > 0 (1, the paper's ``Omega*(1)``, by default).
+    xbar : (n,) array_like, optional
+        The box, > 0.
+    samples : int, optional
+        Samples per ray of the fuzzy search (>= 1); unused for a quadratic ``V``.
+    refine : bool, optional
+        Refine the first crossing by a root search (default), or return the first
+        sample outside the set; unused for a quadratic ``V``.
+    xtol : float, optional
+        Absolute tolerance of the root search in ``s``, > 0.
+
+    Returns
+    -------
+    (k,) ndarray, or float for a single (n,) direction
+        ``s`` per direction: the exit point is ``s * d``.
+
+    Raises
+    ------
+    TypeError
+        If ``model`` is neither a TSModel nor None, an argument is not numeric, or
+        ``refine`` is not a boolean.
+    ValueError
+        If ``model`` is None for a fuzzy ``P``, a shape is wrong, ``P`` is not symmetric,
+        a direction is zero, ``level``, ``xtol`` or ``xbar`` is not > 0, ``samples`` is
+        not a positive integer, or, for a fuzzy ``P`` without ``xbar``, some ``P_i`` is
+        not positive definite.
+
+    Examples
+    --------
+    The ellipse ``x_1^2 / 4 + x_2^2 <= 1``, along the axes and the diagonal:
+
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> P = np.diag([0.25, 1.0])
+    >>> s = tsf.doa.ray_exit(None, P, [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    >>> np.round(s, 4)
+    array([2.    , 1.    , 0.8944])
+    >>> tsf.doa.ray_exit(None, P, [1.0, 0.0], xbar=[1.5, 1.5])
+    1.5
+
+    The estimate ``Omega*(1)`` of a fuzzy Lyapunov function: the exit points lie on
+    ``V = 1``.
+
+    >>> ex = tsf.examples.doa_example()
+    >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
+    >>> rays = np.array([[1.0, 0.0], [0.0, 1.0], [-0.6, 0.8]])
+    >>> s = tsf.doa.ray_exit(ex.model, P, rays, xbar=ex.xbar)
+    >>> np.round(tsf.doa.lyapunov_values(ex.model, P, s[:, None] * rays), 10)
+    array([1., 1., 1.])
+    """
+    from scipy.optimize import brentq
+
+    if model is not None:
+        model = check_model(model)
+    fuzzy = hasattr(P, "P") and hasattr(P, "K")
+    if not fuzzy:
+        P = real_array("P", P)
+        fuzzy = P.ndim != 2
+    if fuzzy:
+        if model is None:
+            raise ValueError("model is required for a fuzzy P (shape (r, n, n) or a "
+                             "design); pass model=None only with a quadratic P (n, n)")
+        P = _validation.lyapunov_matrices(model, P)
+        n = model.n
+    else:
+        n = P.shape[0] if model is None else model.n
+        if P.shape != (n, n):
+            raise ValueError(f"P must have shape ({n}, {n}) (or ({n}, {n}) per rule with "
+                             f"a model), got shape {P.shape}")
+        if np.abs(P - P.T).max() > 1e-9 * max(1.0, np.abs(P).max()):
+            raise ValueError("P must be symmetric")
+        P = 0.5 * (P + P.T)
+    D = real_array("directions", directions)
+    single = D.ndim == 1
+    D = D[None, :] if single else D
+    if D.ndim != 2 or D.shape[1] != n or D.shape[0] == 0:
+        raise ValueError(f"directions must have shape (k, {n}) or ({n},), got shape "
+                         f"{np.shape(directions)}")
+    if np.any(np.all(D == 0, axis=1)):
+        raise ValueError("directions must be nonzero (a row is zero)")
+    level = _validation.positive_scalar("level", level)
+    samples = _validation.integer("samples", samples, minimum=1)
+    refine = _validation.boolean("refine", refine)
+    xtol = _validation.positive_scalar("xtol", xtol)
+    reach = None
+    if xbar is not None:
+        reach = 1.0 / np.max(np.abs(D) / _validation.box(xbar, n), axis=1)
+    if not fuzzy:
+        q = np.einsum("ki,ij,kj->k", D, P, D)
+        with np.errstate(divide="ignore"):
+            s = np.where(q > 0, np.sqrt(level / np.where(q > 0, q, 1.0)), np.inf)
+        s = s if reach is None else np.minimum(s, reach)
+        return float(s[0]) if single else s
+    if reach is None:
+        lam = float(min(np.linalg.eigvalsh(Pi)[0] for Pi in P))
+        if lam <= 0:
+            raise ValueError("without xbar, every P_i must be positive definite (the "
+                             f"search needs a bound on s); the smallest eigenvalue is {lam:.3g}")
+        reach = np.sqrt(level / (lam * (D ** 2).sum(axis=1)))
+    steps = np.linspace(0.0, 1.0, samples + 1)[1:]
+    S = steps[None, :] * reach[:, None]  # (k, samples)
+    V = lyapunov_values(model, P, (S[:, :, None] * D[:, None, :]).reshape(-1, n))
+    above = V.reshape(S.shape) > level
+    s = reach.copy()
+    for j in np.flatnonzero(above.any(axis=1)):
+        k = int(np.argmax(above[j]))
+        if not refine:
+            s[j] = S[j, k]
+            continue
+        lo = S[j, k - 1] if k else 0.0
+        d = D[j]
+        s[j] = brentq(lambda t, d=d: lyapunov_values(model, P, (t * d)[None])[0] - level,
+                      lo, S[j, k], xtol=xtol)
+    return float(s[0]) if single else s

@@ -23,7 +23,9 @@ array of initial states at once:
   :attr:`tsfuzzy.doa.LevelSet.mask`) with the true region.
 
 The membership functions and their gradients are needed for many states at once; pass
-them as vectorised callables (``membership(X) -> (N, r)``, ``gradient(X) -> (N, r, n)``).
+them as vectorised callables (``membership(X) -> (N, r)``, ``gradient(X) -> (N, r, n)``;
+for the paper's example, :func:`tsfuzzy.examples.doa_memberships` and
+:func:`tsfuzzy.examples.doa_gradients`).
 They are checked against the model's own pointwise :meth:`tsfuzzy.TSModel.memberships`
 and :meth:`tsfuzzy.TSModel.gradients` at a few states. Without them the model's
 pointwise functions are called state by state (correct, but slow).
@@ -275,6 +277,35 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
     >>> res.t, bool(np.allclose(res.x[-1, 0], ref.x[-1], atol=1e-7))
     (array([0., 1.]), True)
     """
+    K, L, X0, t_final, dt, box, band, converged, store_every, cond_max = _batch_inputs(
+        model, gains, x0, t_final, dt, box, band, converged, store_every, cond_max)
+    scale = box if box is not None else np.ones(model.n)
+    probe = X0[np.unique(np.linspace(0, len(X0) - 1, 3).astype(int))]
+    membership, gradient = _batch_functions(model, membership, gradient, probe)
+    A, B = np.asarray(model.A), np.asarray(model.B)
+    has_l = bool(np.any(L != 0))
+
+    def f(X):
+        return _field(A, B, K, L, has_l, membership, gradient, X, cond_max)
+
+    run = _start(f, X0, scale, band, converged, store_every)
+    steps = int(np.ceil(t_final / dt - 1e-9))
+    t = 0.0
+    for step in range(1, steps + 1):
+        h = min(dt, t_final - t)
+        store = bool(store_every) and step % store_every == 0
+        u_stored = _step(run, f, h, t + h, box, scale, band, converged, store)
+        t = t + h
+        if store:
+            run.ts.append(t)
+            run.xs.append(run.X.copy())
+            run.us.append(u_stored)
+    return _result(run, X0, t, t_final, dt, band)
+
+
+def _batch_inputs(model, gains, x0, t_final, dt, box, band, converged, store_every,
+                  cond_max) -> tuple:
+    """The checked arguments of :func:`simulate_batch` (``box`` None or (n,) ndarray)."""
     if not isinstance(model, TSModel):
         raise TypeError(f"model must be a tsfuzzy.TSModel, got {type(model).__name__}")
     if not (model.has_membership and model.has_gradient):
@@ -302,97 +333,121 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
             raise ValueError(f"box must have shape ({n},) with entries > 0, got {box}")
         if np.any(np.abs(X0) > box):
             raise ValueError("x0 must lie in the box |x_k| <= xbar_k (some rows do not)")
-        scale = box
-    else:
-        scale = np.ones(n)
-    probe = X0[np.unique(np.linspace(0, len(X0) - 1, 3).astype(int))]
-    membership, gradient = _batch_functions(model, membership, gradient, probe)
-    A, B = np.asarray(model.A), np.asarray(model.B)
-    has_l = bool(np.any(L != 0))
+    return K, L, X0, t_final, dt, box, band, converged, store_every, cond_max
 
-    def f(X):
-        return _field(A, B, K, L, has_l, membership, gradient, X, cond_max)
 
+@dataclass(eq=False)
+class _Run:
+    """The running state of :func:`simulate_batch`, one entry per trajectory.
+
+    ``X``, ``J``, ``status``, ``decided``, ``peak_ratio``, ``peak_u`` become the fields of
+    :class:`EnsembleResult`; ``last_out`` is the last sample time outside the band;
+    ``active`` the indices of the undecided trajectories and ``first`` the field
+    ``(xdot, u)`` at their states (the first stage of the next step, FSAL); ``ts``,
+    ``xs``, ``us`` the stored samples.
+    """
+
+    X: np.ndarray
+    J: np.ndarray
+    status: np.ndarray
+    decided: np.ndarray
+    peak_ratio: np.ndarray
+    peak_u: np.ndarray
+    last_out: np.ndarray
+    norm0_safe: np.ndarray
+    active: np.ndarray
+    first: tuple
+    m: int
+    ts: list = field(default_factory=list)
+    xs: list = field(default_factory=list)
+    us: list = field(default_factory=list)
+
+
+def _start(f: Callable, X0: np.ndarray, scale: np.ndarray, band: float, converged: float,
+           store_every: int) -> _Run:
+    """The run at ``t = 0``: the states already converged or with an ill-posed loop."""
     N = len(X0)
-    steps = int(np.ceil(t_final / dt - 1e-9))
-    X = X0.copy()
-    J = np.zeros(N)
     norm0 = np.linalg.norm(X0, axis=1)
-    norm0_safe = np.where(norm0 > 0, norm0, 1.0)
     status = np.zeros(N, dtype=int)
     decided = np.full(N, np.inf)
-    peak_ratio = np.ones(N)
-    peak_u = np.zeros(N)
     # last sample time outside the band (the start is outside it unless band >= 1)
     last_out = np.where(band < 1.0, 0.0, -1.0) * np.ones(N)
     status[np.max(np.abs(X0) / scale, axis=1) <= converged] = 1
     decided[status == 1] = 0.0
-    active = np.flatnonzero(status == 0)
     k0, u0, bad0 = f(X0)
-    peak_u = np.linalg.norm(u0, axis=1)
     status[bad0] = 3
     decided[bad0] = 0.0
     active = np.flatnonzero(status == 0)
-    first = (k0[active], u0[active])  # the field at the start of the next step (FSAL)
-    ts, xs, us = [], [], []
+    run = _Run(X=X0.copy(), J=np.zeros(N), status=status, decided=decided,
+               peak_ratio=np.ones(N), peak_u=np.linalg.norm(u0, axis=1),
+               last_out=last_out, norm0_safe=np.where(norm0 > 0, norm0, 1.0),
+               active=active, first=(k0[active], u0[active]), m=u0.shape[1])
     if store_every:
-        ts.append(0.0)
-        xs.append(X.copy())
-        us.append(np.where((status == 0)[:, None], u0, 0.0))
-    t = 0.0
-    for step in range(1, steps + 1):
-        h = min(dt, t_final - t)
-        if active.size:
-            x = X[active]
-            k1, u1 = first
-            k2, u2, b2 = f(x + 0.5 * h * k1)
-            k3, u3, b3 = f(x + 0.5 * h * k2)
-            k4, u4, b4 = f(x + h * k3)
-            xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            jn = J[active] + h / 6 * ((u1 ** 2).sum(1) + 2 * (u2 ** 2).sum(1)
-                                      + 2 * (u3 ** 2).sum(1) + (u4 ** 2).sum(1))
-            bad = b2 | b3 | b4
-            kn, un, bn = f(xn)
-            bad |= bn
-            t_new = t + h
-            out = np.any(np.abs(xn) > (box if box is not None else np.inf), axis=1) & ~bad
-            ok = ~bad & ~out
-            X[active[ok]] = xn[ok]
-            J[active[ok]] = jn[ok]
-            nx = np.linalg.norm(xn, axis=1)
-            ratio = nx / norm0_safe[active]
-            peak_ratio[active[ok]] = np.maximum(peak_ratio[active[ok]], ratio[ok])
-            peak_u[active[ok]] = np.maximum(peak_u[active[ok]],
-                                            np.linalg.norm(un[ok], axis=1))
-            outside = ok & (ratio > band)
-            last_out[active[outside]] = t_new
-            conv = ok & (np.max(np.abs(xn) / scale, axis=1) <= converged)
-            status[active[bad]] = 3
-            status[active[out]] = 2
-            status[active[conv]] = 1
-            decided[active[bad | out | conv]] = t_new
-            if store_every and step % store_every == 0:
-                ulast = np.zeros((N, model.m))
-                ulast[active[ok & ~conv]] = un[ok & ~conv]
-            still = status[active] == 0
-            first = (kn[still], un[still])
-            active = active[still]
-        elif store_every and step % store_every == 0:
-            ulast = np.zeros((N, model.m))
-        t = t + h
-        if store_every and step % store_every == 0:
-            ts.append(t)
-            xs.append(X.copy())
-            us.append(ulast)
+        run.ts.append(0.0)
+        run.xs.append(run.X.copy())
+        run.us.append(np.where((status == 0)[:, None], u0, 0.0))
+    return run
+
+
+def _step(run: _Run, f: Callable, h: float, t_new: float, box: np.ndarray | None,
+          scale: np.ndarray, band: float, converged: float, store: bool):
+    """One Runge-Kutta step of the active trajectories, ``run`` updated in place.
+
+    Returns the control to store at ``t_new`` ((N, m), zero for the decided
+    trajectories) if ``store``, else None.
+    """
+    u_stored = np.zeros((len(run.X), run.m)) if store else None
+    active = run.active
+    if not active.size:
+        return u_stored
+    x = run.X[active]
+    k1, u1 = run.first
+    k2, u2, b2 = f(x + 0.5 * h * k1)
+    k3, u3, b3 = f(x + 0.5 * h * k2)
+    k4, u4, b4 = f(x + h * k3)
+    xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    jn = run.J[active] + h / 6 * ((u1 ** 2).sum(1) + 2 * (u2 ** 2).sum(1)
+                                  + 2 * (u3 ** 2).sum(1) + (u4 ** 2).sum(1))
+    bad = b2 | b3 | b4
+    kn, un, bn = f(xn)
+    bad |= bn
+    out = np.any(np.abs(xn) > (box if box is not None else np.inf), axis=1) & ~bad
+    ok = ~bad & ~out
+    run.X[active[ok]] = xn[ok]
+    run.J[active[ok]] = jn[ok]
+    ratio = np.linalg.norm(xn, axis=1) / run.norm0_safe[active]
+    run.peak_ratio[active[ok]] = np.maximum(run.peak_ratio[active[ok]], ratio[ok])
+    run.peak_u[active[ok]] = np.maximum(run.peak_u[active[ok]],
+                                        np.linalg.norm(un[ok], axis=1))
+    run.last_out[active[ok & (ratio > band)]] = t_new
+    conv = ok & (np.max(np.abs(xn) / scale, axis=1) <= converged)
+    run.status[active[bad]] = 3
+    run.status[active[out]] = 2
+    run.status[active[conv]] = 1
+    run.decided[active[bad | out | conv]] = t_new
+    if store:
+        u_stored[active[ok & ~conv]] = un[ok & ~conv]
+    still = run.status[active] == 0
+    run.first = (kn[still], un[still])
+    run.active = active[still]
+    return u_stored
+
+
+def _result(run: _Run, X0: np.ndarray, t: float, t_final: float, dt: float,
+            band: float) -> EnsembleResult:
+    """The :class:`EnsembleResult` of a run that reached ``t`` (the horizon)."""
+    N, n = X0.shape
+    status, last_out = run.status, run.last_out
     # settled: inside the band from the sample after the last one outside it on
     still_out = (status == 0) & (last_out >= t - 0.5 * dt)
     settle = np.where(((status == 1) | (status == 0)) & ~still_out,
                       np.where(last_out < 0, 0.0, last_out + dt), np.nan)
     return EnsembleResult(
-        x0=X0, x_final=X.copy(), status=status, decided_at=decided, settling_time=settle,
-        peak_ratio=peak_ratio, peak_u=peak_u, energy=J,
-        t=np.array(ts), x=np.array(xs).reshape(len(xs), N, n),
-        u=np.array(us).reshape(len(us), N, model.m), t_final=t_final, dt=dt, band=band)
+        x0=X0, x_final=run.X.copy(), status=status, decided_at=run.decided,
+        settling_time=settle, peak_ratio=run.peak_ratio, peak_u=run.peak_u, energy=run.J,
+        t=np.array(run.ts), x=np.array(run.xs).reshape(len(run.xs), N, n),
+        u=np.array(run.us).reshape(len(run.us), N, run.m), t_final=t_final, dt=dt,
+        band=band)
 
 
 # -- the true domain of attraction --------------------------------------------------------

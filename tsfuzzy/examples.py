@@ -4,6 +4,9 @@
   (2021) with parameters ``a`` and ``b``.
 * :func:`doa_example` -- section 3.2.1, Example 7 of Lee, Park and Joo (2012), with its
   membership functions, their gradients, the state box and the gradient vertices.
+* :func:`doa_memberships` and :func:`doa_gradients` -- the same membership functions and
+  gradients for many states at once, as :func:`tsfuzzy.ensemble.simulate_batch` takes
+  them (``membership=``, ``gradient=``).
 * :func:`random_spd` -- random symmetric positive definite matrices, for the chapters'
   numerical checks of the proofs (chapters 2 and 3).
 """
@@ -13,11 +16,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import real_array
 from .models import TSModel
 
-__all__ = ["LocalExample", "doa_example", "random_spd", "stabilization_example"]
+__all__ = [
+    "LocalExample",
+    "doa_example",
+    "doa_gradients",
+    "doa_memberships",
+    "random_spd",
+    "stabilization_example",
+]
 
 
 def stabilization_example(a: float, b: float) -> TSModel:
@@ -132,6 +143,97 @@ def doa_example() -> LocalExample:
     xbar = np.array([2.0, 1.35 * np.pi])
     zeta = [np.array([[0.5, 0.0], [-0.5, 0.0]]), np.array([[-0.5, 0.0], [0.5, 0.0]])]
     return LocalExample(model=model, xbar=xbar, zeta=zeta)
+
+
+def _states(X: ArrayLike) -> np.ndarray:
+    X = real_array("X", X)
+    if X.ndim != 2 or X.shape[1] != 2:
+        raise ValueError(f"X must have shape (N, 2), one state per row, got shape {X.shape}")
+    return X
+
+
+def doa_memberships(X: ArrayLike) -> np.ndarray:
+    """The membership grades of :func:`doa_example` at many states at once.
+
+    ``h_1 = (1 + sin x_1)/2`` and ``h_2 = (1 - sin x_1)/2`` at every row of ``X``: the
+    vectorised form of ``doa_example().model.memberships``, for the ``membership=``
+    argument of :func:`tsfuzzy.ensemble.simulate_batch` and :func:`tsfuzzy.ensemble.basin`.
+
+    Parameters
+    ----------
+    X : (N, 2) array_like
+        States, one per row.
+
+    Returns
+    -------
+    (N, 2) ndarray
+        ``H[k, i] = h_i(X[k])`` (N states, r = 2 rules).
+
+    Raises
+    ------
+    ValueError
+        If ``X`` does not have shape (N, 2) or has non-finite entries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> H = tsf.examples.doa_memberships([[np.pi / 6, 0.0], [0.0, 1.0]])
+    >>> np.round(H, 3)
+    array([[0.75, 0.25],
+           [0.5 , 0.5 ]])
+    """
+    s = np.sin(_states(X)[:, 0])
+    return np.column_stack([(1 + s) / 2, (1 - s) / 2])
+
+
+def doa_gradients(X: ArrayLike) -> np.ndarray:
+    """The gradients of the membership grades of :func:`doa_example` at many states.
+
+    ``grad h_1 = [cos(x_1)/2, 0]`` and ``grad h_2 = -grad h_1`` at every row of ``X``: the
+    vectorised form of ``doa_example().model.gradients``, for the ``gradient=`` argument
+    of :func:`tsfuzzy.ensemble.simulate_batch` and :func:`tsfuzzy.ensemble.basin`.
+
+    Parameters
+    ----------
+    X : (N, 2) array_like
+        States, one per row.
+
+    Returns
+    -------
+    (N, 2, 2) ndarray
+        ``G[k, i] = grad h_i(X[k])`` (N states, r = 2 rules, n = 2 states).
+
+    Raises
+    ------
+    ValueError
+        If ``X`` does not have shape (N, 2) or has non-finite entries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> ex = tsf.examples.doa_example()
+    >>> G = tsf.examples.doa_gradients([[np.pi / 3, 0.0]])
+    >>> G.shape, np.round(G[0], 3)
+    ((1, 2, 2), array([[ 0.25,  0.  ],
+           [-0.25,  0.  ]]))
+    >>> bool(np.allclose(G[0], ex.model.gradients([np.pi / 3, 0.0])))
+    True
+
+    Many states at once, as the batch integrator takes them:
+
+    >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
+    ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
+    >>> res = tsf.ensemble.simulate_batch(
+    ...     ex.model, gains, [[0.5, 0.5], [-0.5, 1.0]], t_final=8.0, dt=0.01, box=ex.xbar,
+    ...     membership=tsf.examples.doa_memberships, gradient=tsf.examples.doa_gradients)
+    >>> res.status
+    array([1, 1])
+    """
+    X = _states(X)
+    c, z = 0.5 * np.cos(X[:, 0]), np.zeros(len(X))
+    return np.stack([np.column_stack([c, z]), np.column_stack([-c, z])], axis=1)
 
 
 def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> np.ndarray:

@@ -38,6 +38,7 @@ __all__ = [
     "BlockLabel",
     "VariableSpec",
     "check_reading",
+    "common_ellipse_blocks",
     "congruence",
     "flf_variables",
     "global_blocks",
@@ -235,6 +236,37 @@ def flf_variables(r: int, n: int, m: int, *, derivative_gain: bool,
 def _he(X: Any) -> Any:
     """``X + X'``."""
     return X + X.T
+
+
+def common_ellipse_blocks(V: dict, P_inv: Sequence) -> dict[str, list[Block]]:
+    """Blocks of the largest common ellipse inside every ``x'P_i x <= 1``.
+
+    ``H > 0`` (family ``"H"``, strict) and ``H - P_i^{-1} <= 0`` for every ``i`` (family
+    ``"HP"``): the ellipse ``x'H^{-1}x <= 1`` lies inside each ellipse ``x'P_i x <= 1``
+    (:func:`tsfuzzy.readings.common_ellipse` maximises ``log det H``).
+
+    Parameters
+    ----------
+    V : dict
+        ``V["H"]`` (n, n), cvxpy or numpy.
+    P_inv : sequence of r (n, n) arrays
+        The inverses ``P_i^{-1}``.
+
+    Returns
+    -------
+    dict of str to list of (label, matrix)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> fams = tsf.lmis.common_ellipse_blocks({"H": np.eye(2)}, [np.eye(2), 2 * np.eye(2)])
+    >>> {f: [str(lab) for lab, _ in b] for f, b in fams.items()}
+    {'H': ['H>0'], 'HP': ['H-P[0]^-1', 'H-P[1]^-1']}
+    """
+    H = V["H"]
+    return {"H": [(_lab("H", (), "H>0"), -1.0 * H)],
+            "HP": [(_lab("HP", (i,), f"H-P[{i}]^-1"), H - Q) for i, Q in enumerate(P_inv)]}
 
 
 def quadratic_blocks(V: dict, A: Sequence, B: Sequence, bmat: Callable) -> list[Block]:

@@ -20,7 +20,7 @@ decrease of ``V`` there. Theorem 3 adds, in the variables ``T_i = R'P_iR``, ``S_
 
 Without the derivative gain, ``U = 0``: the ``X`` conditions vanish and ``mu`` drops out
 of ``Q`` (whose corner becomes ``-phi_v^2``).
-:func:`tsfuzzy.certificates.evaluate_local_blocks` (importable from here too) evaluates
+:func:`tsfuzzy.certificates.evaluate_local_blocks` evaluates
 every family with numpy from the decision variables;
 :func:`tsfuzzy.certificates.gain_form_margins` evaluates the equivalent conditions written
 with ``K``, ``L`` and ``P`` only, so that matrices printed in a paper (without their slack
@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _backend, _validation
+from . import _solve, _validation
 from . import methods as _methods
+from ._deprecated import moved
 from .lmis import Q_FORMS, X_CORNERS, check_reading, local_blocks
-from .models import TSModel
+from .models import TSModel, check_model
 from .polytope import derivative_vertices
 from .results import EPS, FAMILY_TOL, FEASIBLE, UNDECIDED, LocalDesign
 
@@ -47,36 +48,18 @@ from .results import EPS, FAMILY_TOL, FEASIBLE, UNDECIDED, LocalDesign
 FAMILIES = _methods.THEOREM3_FAMILIES
 
 __all__ = [
-    "EPS",
     "FAMILIES",
-    "FAMILY_TOL",
-    "Q_FORMS",
-    "SOLVER_DEFAULTS",
-    "X_CORNERS",
-    "LocalDesign",
     "check_local_inputs",
     "design_local",
-    "local_blocks",
 ]
 
-# re-exported from tsfuzzy.certificates (which comes after the designs)
-_FROM_CERTIFICATES = ("evaluate_local_blocks", "gain_form_margins")
-
-
-def __getattr__(name: str) -> Any:
-    if name in _FROM_CERTIFICATES:
-        from . import certificates
-
-        return getattr(certificates, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-#: Clarabel options used unless ``solver_options`` overrides them (Clarabel's default
-#: tolerances, 1e-8). With the scaled blocks of :func:`design_local` and a step of at most
-#: 0.95 of the way to the cone boundary (Clarabel's default 0.99 lets the dual residual
-#: jump back up near a gap of 1e-9, ending "almost solved"), the paper's examples end
-#: ``optimal``. Feasibility never rests on the status anyway, only on the numpy
-#: certificate.
-SOLVER_DEFAULTS = {"max_step_fraction": 0.95}
+# names that lived here before (tsfuzzy._deprecated)
+__getattr__ = moved(__name__, {
+    "SOLVER_DEFAULTS": ("solver_options (the defaults are tsfuzzy._solve.options.DEFAULTS)",
+                        lambda: dict(_solve.DEFAULTS[(_solve.CLARABEL, "logdet")])),
+    "evaluate_local_blocks": "tsfuzzy.certificates:evaluate_local_blocks",
+    "gain_form_margins": "tsfuzzy.certificates:gain_form_margins",
+})
 
 
 # -- validation -------------------------------------------------------------------------
@@ -121,7 +104,8 @@ def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
     ...                              derivative_gain=False)[2] is None
     True
     """
-    return _validation.local_inputs(model, phi, mu, xbar, zeta, derivative_gain)
+    return _validation.local_inputs(check_model(model), phi, mu, xbar, zeta,
+                                    derivative_gain)
 
 
 
@@ -129,7 +113,7 @@ def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
 
 def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | None,
                  xbar: ArrayLike, zeta: Sequence[ArrayLike], derivative_gain: bool = True,
-                 solver_options: dict | None = None, *, solver: str | None = None,
+                 *, solver_options: dict | None = None, solver: str | None = None,
                  eps: float = EPS, tol: float = FAMILY_TOL, q_form: str = "statement",
                  x_corner: str = "(1-mu)^2") -> LocalDesign:
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
@@ -162,9 +146,11 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     derivative_gain : bool, optional
         ``False`` fixes ``U = 0`` (the traditional PDC with a fuzzy Lyapunov function):
         the X conditions vanish and the corner of Q is ``-phi_v^2``.
-    solver_options : dict, optional
-        Keyword options for the solver; with Clarabel they update
-        :data:`SOLVER_DEFAULTS`.
+    solver_options : dict or SolveOptions, optional
+        The solver's own settings, checked against the solver before the solve (an
+        unknown or refused one raises ``ValueError``); with Clarabel they update the
+        default ``max_step_fraction = 0.95`` (``tsfuzzy._solve.options.DEFAULTS``).
+        Theorem 3's log det problem is solved through cvxpy (path ``"cvxpy"``).
     solver : str, optional
         A cvxpy solver name that handles PSD and exponential cones; Clarabel by default.
     eps : float, optional
@@ -233,20 +219,17 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     q_form, x_corner = check_reading(q_form, x_corner)
     if not derivative_gain:
         mu = None
-    name = _backend.solver_name(solver)
-    opts = dict(SOLVER_DEFAULTS) if name == _backend.CLARABEL else \
-        dict(_backend.SOLVER_DEFAULTS.get(name, {}))
-    opts.update(_validation.options("solver_options", solver_options))
+    opts = _solve.SolveOptions.parse(solver, solver_options, objective="logdet")
     method = "local" if derivative_gain else "local-noL"
     vertices = derivative_vertices(-phi, phi)
-    data = dict(_backend.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
+    data = dict(_methods.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                 vertices=vertices, q_form=q_form, x_corner=x_corner)
     # the data are constants of this problem: it is compiled for this call only
-    form = _backend.Formulation(_methods.get(method), model.r, model.n, model.m, data, (),
-                                (), objective="logdet", eps=eps, cache=False,
-                                congruence=_corner_scaling(model, data))
+    form = _solve.Formulation(_methods.get(method), model.r, model.n, model.m, data, (),
+                              (), objective="logdet", eps=eps, cache=False,
+                              congruence=_corner_scaling(model, data))
     # eq-theo-suff is posed with margin eps, so it is certified strictly (< 0)
-    out = _backend.solve_and_certify(form, name, opts, margin_tol=0.0, tol=tol)
+    out = _solve.solve_and_certify(form, opts, margin_tol=0.0, tol=tol)
     H = out.values.get("H", np.full((model.n, model.n), np.nan))
     log_det_H, feasible, message = float("nan"), out.feasible, out.message
     if out.values:
@@ -266,7 +249,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                        block_margins=out.block_margins, message=message, alpha=alpha,
                        vertices=vertices, model=model, H=H, log_det_H=log_det_H,
                        family_margins=family_margins, phi=phi, mu=mu, xbar=xbar, zeta=zeta,
-                       eps=eps, tol=tol, verdict=FEASIBLE if feasible else UNDECIDED)
+                       eps=eps, tol=tol, verdict=FEASIBLE if feasible else UNDECIDED,
+                       options=out.options, path=out.path, fallback=out.fallback)
 
 
 def _corner_scaling(model: TSModel, data: dict) -> dict[str, list[np.ndarray]]:

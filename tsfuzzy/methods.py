@@ -23,8 +23,35 @@ import numpy as np
 
 from . import lmis
 
-__all__ = ["METHODS", "REGION_METHODS", "THEOREM3_FAMILIES", "Method", "get", "label", "recover_flf",
-           "recover_quadratic"]
+__all__ = ["METHODS", "REGION_METHODS", "THEOREM3_FAMILIES", "Method", "get", "label",
+           "model_data", "recover_flf", "recover_quadratic"]
+
+
+def model_data(model: Any, alpha: float | None) -> dict:
+    """The model data every condition reads: ``A``, ``B``, ``alpha A``, ``alpha B``, ``alpha``.
+
+    Parameters
+    ----------
+    model : TSModel
+        ``model.A`` of shape ``(r, n, n)`` and ``model.B`` of shape ``(r, n, m)``.
+    alpha : float or None
+        The scalar of Theorem 1 (None: 0, for the quadratic design).
+
+    Returns
+    -------
+    dict
+        ``"A"``, ``"B"``, ``"aA"``, ``"aB"``: lists of ``r`` arrays; ``"alpha"``: float.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> data = tsf.methods.model_data(tsf.examples.stabilization_example(0.0, 1.0), 0.5)
+    >>> sorted(data), len(data["aA"]), data["alpha"]
+    (['A', 'B', 'aA', 'aB', 'alpha'], 2, 0.5)
+    """
+    a = 0.0 if alpha is None else float(alpha)
+    return {"A": list(model.A), "B": list(model.B), "aA": [a * x for x in model.A],
+            "aB": [a * x for x in model.B], "alpha": a}
 
 
 def recover_quadratic(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]:
@@ -194,6 +221,18 @@ def _local(derivative_gain: bool) -> Callable[[int, int, int], list]:
     return variables
 
 
+def _ellipse_variables(r: int, n: int, m: int) -> list:
+    return [lmis.VariableSpec("H", None, (n, n), True)]
+
+
+def _ellipse_blocks(V: dict, data: dict, bmat: Callable) -> dict:
+    return lmis.common_ellipse_blocks(V, data["P_inv"])
+
+
+def _no_gains(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]:
+    return np.zeros((r, m, n)), np.zeros((r, m, n)), np.zeros((r, n, n))
+
+
 _LOCAL_FAMILIES = ("theo_suff",)
 #: The LMI families of Theorem 3, in the order the paper lists them (chapter 5).
 THEOREM3_FAMILIES: tuple[str, ...] = ("theo_suff", "omega1", "Q", "X", "lyapQF")
@@ -213,6 +252,9 @@ METHODS: dict[str, Method] = {m.name: m for m in (
            _LOCAL_FAMILIES, recover_flf, True, "vertices", True, local=True),
     Method("local-noL", "Theorem 3 without L", "Theorem 3 without $L$", _local(False),
            _local_blocks, _LOCAL_FAMILIES, recover_flf, True, "vertices", False, local=True),
+    # not a control law: the largest common ellipse of printed P_i (chapter 8)
+    Method("common-ellipse", "common ellipse", "largest ellipse inside every x'P_i x <= 1",
+           _ellipse_variables, _ellipse_blocks, ("H",), _no_gains, False, "none", False),
 )}
 
 #: The methods of the stabilization regions, from the most to the least conservative.
@@ -241,7 +283,7 @@ def get(name: Any, allowed: tuple[str, ...] | None = None) -> Method:
     >>> tsf.methods.get("cubic")
     Traceback (most recent call last):
         ...
-    ValueError: unknown method 'cubic'; choose from ('quadratic', 'nullsum', 'global-noL', 'global', 'local', 'local-noL')
+    ValueError: unknown method 'cubic'; choose from ('quadratic', 'nullsum', 'global-noL', 'global', 'local', 'local-noL', 'common-ellipse')
     """
     choices = tuple(METHODS) if allowed is None else tuple(allowed)
     if not isinstance(name, str) or name not in choices:

@@ -9,13 +9,14 @@ to relate ``hdot`` to ``xdot``.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import real_array
 
-__all__ = ["TSModel", "blend"]
+__all__ = ["TSModel", "blend", "check_model"]
 
 _SUM_TOL = 1e-8
 
@@ -399,3 +400,34 @@ class TSModel:
             raise ValueError(f"u must have shape ({self.m},), got shape {u.shape}")
         h = self.memberships(x)
         return self.A_of(h) @ x + self.B_of(h) @ u
+
+
+def check_model(value: Any, name: str = "model") -> TSModel:
+    """Return ``value`` if it is a :class:`TSModel`, or raise ``TypeError``.
+
+    Parameters
+    ----------
+    value : object
+        The argument to check.
+    name : str, optional
+        Its name, used in the error message.
+
+    Returns
+    -------
+    TSModel
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a :class:`TSModel`.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> tsf.models.check_model([1.0, 2.0])
+    Traceback (most recent call last):
+    TypeError: model must be a tsfuzzy.TSModel, got list
+    """
+    if not isinstance(value, TSModel):
+        raise TypeError(f"{name} must be a tsfuzzy.TSModel, got {type(value).__name__}")
+    return value

@@ -6,6 +6,9 @@ of the methods come from the registry (:attr:`tsfuzzy.methods.Method.legend`).
 
 from . import methods as _methods
 
+__all__ = ["FRONTIER_STYLES", "REGION_STYLES", "plot_box", "plot_feasibility_grid",
+           "plot_frontier", "plot_level_set", "plot_phase_portrait"]
+
 # -- stabilization regions (chapter 4) -------------------------------------------------------
 
 #: Marker styles of the four methods of :mod:`tsfuzzy.regions` in the region figures: the

@@ -21,13 +21,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .local import Q_FORMS, X_CORNERS, LocalDesign, design_local, gain_form_margins
+from . import _solve
+from . import methods as _methods
+from .certificates import gain_form_margins
+from .lmis import Q_FORMS, X_CORNERS
+from .local import design_local
 from .models import TSModel
 from .polytope import derivative_vertices
+from .results import LocalDesign
 
 __all__ = [
     "Reading",
@@ -302,22 +306,20 @@ def common_ellipse(P: ArrayLike) -> tuple[np.ndarray, float]:
         raise ValueError("P must be symmetric")
     if min(np.linalg.eigvalsh(Pi).min() for Pi in P) <= 0:
         raise ValueError("P must be positive definite")
-    n = P.shape[1]
+    r, n = P.shape[:2]
     inv = [0.5 * (np.linalg.inv(Pi) + np.linalg.inv(Pi).T) for Pi in P]
-    H = cp.Variable((n, n), symmetric=True)
-    try:
-        cp.Problem(cp.Maximize(cp.log_det(H)), [H << Qi for Qi in inv]).solve(
-            solver=cp.CLARABEL)
-    except cp.error.SolverError:
-        pass
-    if H.value is None:  # a solver failure is a result: no ellipse
+    # through the solve layer (Clarabel with its own default step, cvxpy path); a solver
+    # failure is a result: no ellipse
+    form = _solve.Formulation(_methods.get("common-ellipse"), r, n, 0, {"P_inv": inv}, (),
+                              (), objective="logdet", cache=False)
+    options = _solve.SolveOptions.parse(None, {"max_step_fraction": 0.99},
+                                        objective="logdet")
+    # certified with numpy: H > 0 and H <= P_i^{-1} (to 1e-7) for every rule
+    out = _solve.solve_and_certify(form, options, margin_tol=0.0, tol=1e-7)
+    if not out.feasible:
         return np.full((n, n), np.nan), float("nan")
-    Hv = 0.5 * (H.value + H.value.T)
-    # certified with numpy: H > 0 and H <= P_i^{-1} (to round-off) for every rule
-    if (np.linalg.eigvalsh(Hv).min() <= 0
-            or max(np.linalg.eigvalsh(Hv - Qi).max() for Qi in inv) > 1e-7):
-        return np.full((n, n), np.nan), float("nan")
-    return Hv, float(np.linalg.slogdet(Hv)[1])
+    H = out.values["H"]
+    return H, float(np.linalg.slogdet(H)[1])
 
 
 def rounding_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
@@ -351,9 +353,9 @@ def rounding_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
         Number of draws.
     seed : int, optional
     q_form : str, optional
-        As in :func:`tsfuzzy.local.local_blocks`.
+        As in :func:`tsfuzzy.lmis.local_blocks`.
     x_corner : str, optional
-        As in :func:`tsfuzzy.local.local_blocks`.
+        As in :func:`tsfuzzy.lmis.local_blocks`.
 
     Returns
     -------

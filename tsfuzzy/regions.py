@@ -47,27 +47,28 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _backend, _validation
+from . import _solve, _validation
+from . import designs as _designs
 from . import methods as _methods
+from ._deprecated import moved
 from ._sweep import certified_bisection, map_tasks
 from ._validation import integer, positive_scalar, real_array
 from .certificates import check_decrease
-from .designs import design_method
 from .models import TSModel
-from .results import UNDECIDED, VERDICTS
+from .results import DESIGN_VERDICTS, UNDECIDED
 
 __all__ = [
-    "METHODS",
     "FeasibilityGrid",
     "Frontier",
-    "design_method",
     "feasibility_grid",
     "frontier",
 ]
 
-#: The method names accepted by this module, from the most to the least conservative
-#: (:data:`tsfuzzy.methods.REGION_METHODS`).
-METHODS: tuple[str, ...] = _methods.REGION_METHODS
+# names that lived here before (tsfuzzy._deprecated)
+__getattr__ = moved(__name__, {
+    "METHODS": "tsfuzzy.methods:REGION_METHODS",
+    "design_method": "tsfuzzy.designs:design_method",
+})
 
 
 # -- result objects -------------------------------------------------------------------------
@@ -152,9 +153,9 @@ class FeasibilityGrid:
 
     def counts(self, method: str) -> dict[str, int]:
         """Number of grid points of each verdict of ``method``, in the order of
-        :data:`tsfuzzy.results.VERDICTS`."""
+        :data:`tsfuzzy.results.DESIGN_VERDICTS`."""
         v = self.verdict[_known(self, method)]
-        return {word: int((v == word).sum()) for word in VERDICTS}
+        return {word: int((v == word).sum()) for word in DESIGN_VERDICTS}
 
     def undecided(self, method: str) -> np.ndarray:
         """(na, nb) bool mask of the points where ``method`` is undecided."""
@@ -291,8 +292,9 @@ def _check_methods(methods: Any) -> tuple[str, ...]:
     for m in methods:
         if not isinstance(m, str):
             raise TypeError(f"methods must hold strings, got {type(m).__name__}")
-        if m not in METHODS:
-            raise ValueError(f"unknown method {m!r} in methods; choose from {METHODS}")
+        if m not in _methods.REGION_METHODS:
+            raise ValueError(f"unknown method {m!r} in methods; choose from "
+                             f"{_methods.REGION_METHODS}")
     if len(set(methods)) != len(methods):
         raise ValueError(f"methods has duplicates: {methods}")
     return methods
@@ -310,9 +312,8 @@ def _check_phi(phi: Any) -> Any:
 
 def _solver_kw(solver: Any, solver_options: Any) -> dict:
     """The solver arguments of every design, checked once before any task runs."""
-    opts = _validation.options("solver_options", solver_options)
-    _backend.early_stop_option(opts, _backend.solver_name(solver))
-    return {"solver": solver, "solver_options": opts or None}
+    opts = _solve.SolveOptions.parse(solver, solver_options)
+    return {"solver": None, "solver_options": opts}
 
 
 # -- the tasks ------------------------------------------------------------------------------
@@ -322,7 +323,7 @@ def _grid_task(task: tuple) -> tuple:
     family, method, a, bs, alpha, phi, certify, n_samples, solver = task
     feas, marg, dec, ok, status, verdict = [], [], [], [], [], []
     for b in bs:
-        d = design_method(method, family(a, b), alpha, phi, **solver)
+        d = _designs.design_method(method, family(a, b), alpha, phi, **solver)
         feas.append(d.feasible)
         verdict.append(d.verdict)
         marg.append(d.margin)
@@ -342,7 +343,8 @@ def _bisect_task(task: tuple) -> tuple:
     (b_lo, b_hi, status, decrease_ok, n, n_undecided, verdict at the lower end)."""
     family, method, a, lo, hi, tol, alpha, phi, certify, n_samples, solver = task
     res = certified_bisection(
-        lambda b: design_method(method, family(a, b), alpha, phi, **solver), lo, hi,
+        lambda b: _designs.design_method(method, family(a, b), alpha, phi, **solver),
+        lo, hi,
         split=lambda x, y: 0.5 * (x + y), narrow=lambda x, y: y - x <= tol)
     ok = bool(certify and res.design is not None
               and check_decrease(res.design, n_samples=n_samples).ok)
@@ -352,7 +354,7 @@ def _bisect_task(task: tuple) -> tuple:
 # -- the public functions ---------------------------------------------------------------------
 
 def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b: ArrayLike,
-                     methods: Sequence[str] = METHODS, *, alpha: float = 0.04,
+                     methods: Sequence[str] = _methods.REGION_METHODS, *, alpha: float = 0.04,
                      phi: ArrayLike = 1.0, certify: bool = True, n_samples: int = 200,
                      executor: Executor | None = None, solver: str | None = None,
                      solver_options: dict | None = None) -> FeasibilityGrid:
@@ -369,7 +371,7 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
     b : (nb,) array_like
         Values of the second parameter.
     methods : sequence of str, optional
-        Names from :data:`METHODS` (default: all four).
+        Names from :data:`tsfuzzy.methods.REGION_METHODS` (default: all four).
     alpha : float, optional
         The scalar of Theorem 1 for the fuzzy-Lyapunov methods (> 0).
     phi : float or (r,) array_like, optional
@@ -442,11 +444,11 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
                            max_decrease=max_dec if certify else None, alpha=alpha, phi=phi,
                            n_designs=len(methods) * a.size * b.size,
                            wall_time=time.perf_counter() - start, status=status,
-                           solver=_backend.solver_name(solver["solver"]), verdict=verdict)
+                           solver=solver["solver_options"].solver, verdict=verdict)
 
 
 def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
-             methods: Sequence[str] = METHODS, *, bracket: tuple[float, float] = (1.0, 2.0),
+             methods: Sequence[str] = _methods.REGION_METHODS, *, bracket: tuple[float, float] = (1.0, 2.0),
              tol: float = 1e-3, alpha: float = 0.04, phi: ArrayLike = 1.0,
              certify: bool = True, n_samples: int = 200,
              executor: Executor | None = None, solver: str | None = None,
@@ -466,7 +468,7 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
     a : (na,) array_like
         Values of the first parameter.
     methods : sequence of str, optional
-        Names from :data:`METHODS`.
+        Names from :data:`tsfuzzy.methods.REGION_METHODS`.
     bracket : (float, float), optional
         ``(b_low, b_high)`` with ``b_low < b_high``.
     tol : float, optional

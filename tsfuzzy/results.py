@@ -9,15 +9,28 @@ check fails), and the tolerances of the book's acceptance rule.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._deprecated import moved
 from .models import TSModel
 
-__all__ = ["EPS", "FAMILY_TOL", "FEASIBLE", "INFEASIBLE", "MARGIN_TOL", "UNDECIDED",
-           "VERDICTS", "AuditResult", "DecreaseCheck", "Design", "FarkasCertificate",
-           "LocalDesign"]
+__all__ = [
+    "DESIGN_VERDICTS",
+    "EPS",
+    "FAMILY_TOL",
+    "FEASIBLE",
+    "INFEASIBLE",
+    "MARGIN_TOL",
+    "UNDECIDED",
+    "AuditResult",
+    "DecreaseCheck",
+    "Design",
+    "FarkasCertificate",
+    "LocalDesign",
+]
 
 #: A global design is feasible iff every block's largest eigenvalue is ``< -MARGIN_TOL``.
 MARGIN_TOL = 1e-9
@@ -37,7 +50,11 @@ INFEASIBLE = "infeasible"
 #: Verdict of a design that neither certificate decides.
 UNDECIDED = "undecided"
 #: The three verdicts of a design, in this order.
-VERDICTS = (FEASIBLE, INFEASIBLE, UNDECIDED)
+DESIGN_VERDICTS = (FEASIBLE, INFEASIBLE, UNDECIDED)
+
+# names that lived here before (tsfuzzy._deprecated); tsfuzzy.verdicts.VERDICTS are the
+# words of the book's claims, a different vocabulary
+__getattr__ = moved(__name__, {"VERDICTS": "tsfuzzy.results:DESIGN_VERDICTS"})
 
 
 @dataclass(frozen=True)
@@ -101,6 +118,21 @@ class FarkasCertificate:
     reduced: bool = False
     multipliers: tuple = field(default=(), repr=False)
 
+    @property
+    def ok(self) -> bool:
+        """The result vocabulary's pass/fail: ``certified``."""
+        return self.certified
+
+    @property
+    def n_blocks(self) -> int:
+        """The result vocabulary's name of ``blocks`` (a count)."""
+        return self.blocks
+
+    @property
+    def n_dependencies(self) -> int:
+        """The result vocabulary's name of ``dependencies`` (a count)."""
+        return self.dependencies
+
 
 @dataclass(frozen=True, eq=False)
 class Design:
@@ -159,6 +191,13 @@ class Design:
     infeasibility : FarkasCertificate or None
         The Farkas check of a design that is not feasible (None for a feasible one, and
         for Theorem 3's log det form, which has no such check).
+    options : SolveOptions
+        The solver, settings, early stop and path asked for
+        (``tsfuzzy._solve.options.SolveOptions``, checked before the solve).
+    path : {"cvxpy", "fast", "direct"}
+        The way to the solver that produced the numbers (see :mod:`tsfuzzy.designs`).
+    fallback : str
+        Why the path asked for was not taken (``""`` if it was).
 
     Examples
     --------
@@ -191,11 +230,19 @@ class Design:
     model: TSModel = field(repr=False)
     verdict: str = UNDECIDED
     infeasibility: FarkasCertificate | None = None
+    options: Any = field(default=None, repr=False)
+    path: str = ""
+    fallback: str = ""
 
     def __repr__(self) -> str:
         return (f"Design(method={self.method!r}, verdict={self.verdict!r}, "
                 f"margin={self.margin:.3g}, status={self.status!r}, "
                 f"r={self.model.r}, n={self.model.n}, m={self.model.m})")
+
+    @property
+    def ok(self) -> bool:
+        """The result vocabulary's pass/fail: ``verdict == "feasible"`` (``feasible``)."""
+        return self.verdict == FEASIBLE
 
     @property
     def has_gains(self) -> bool:
@@ -296,6 +343,20 @@ class DecreaseCheck:
     min_P: float
     n_h: int
     n_hdot: int
+
+    @property
+    def message(self) -> str:
+        """Why the check fails (``""`` if it passes)."""
+        if self.ok:
+            return ""
+        why = []
+        if not self.min_P > 0:
+            why.append(f"P(h) is not positive definite (smallest eigenvalue "
+                       f"{self.min_P:.3g})")
+        if not self.max_decrease < 0:
+            why.append(f"the largest sampled eigenvalue of the decrease is "
+                       f"{self.max_decrease:.3g} >= 0")
+        return "; ".join(why) or "the sampled decrease fails"
 
 
 @dataclass(frozen=True, eq=False)
@@ -406,7 +467,7 @@ class AuditResult:
     ...     K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...     L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]),
     ...     P=np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]]))
-    >>> result = tsf.doa.audit(ex.model, gains, phi=28.5, mu=0.83, xbar=ex.xbar,
+    >>> result = tsf.certificates.audit(ex.model, gains, phi=28.5, mu=0.83, xbar=ex.xbar,
     ...                        resolution=21)
     >>> result.max_abs_hdot.shape, result.loop_failures, result.share_vdot
     ((2,), 0, 0.0)
@@ -434,6 +495,22 @@ class AuditResult:
     points: np.ndarray = field(default=None, repr=False)
     failing: dict = field(default=None, repr=False)
 
+    @property
+    def n_loop_failures(self) -> int:
+        """The result vocabulary's name of ``loop_failures`` (a count)."""
+        return self.loop_failures
+
+    @property
+    def message(self) -> str:
+        """Why the audit fails: the share of points failing each check (``""`` if ok)."""
+        if self.ok:
+            return ""
+        fails = {k: int(np.sum(v)) for k, v in (self.failing or {}).items() if np.any(v)}
+        parts = [f"{k} fails at {v} of {self.n_points} points" for k, v in fails.items()]
+        if not self.inside_box:
+            parts.append("Omega*(1) leaves the box")
+        return "; ".join(parts) or "the audit fails"
+
     def failing_points(self, check: str | None = None) -> np.ndarray:
         """The audited points where ``check`` fails (any check if None), shape (k, n).
 
@@ -453,7 +530,7 @@ class AuditResult:
         >>> ex = tsf.examples.doa_example()
         >>> gains = tsf.simulation.Gains(K=np.zeros((2, 1, 2)), L=np.zeros((2, 1, 2)),
         ...                              P=np.stack([np.eye(2)] * 2))
-        >>> result = tsf.doa.audit(ex.model, gains, phi=28.5, xbar=ex.xbar, resolution=21)
+        >>> result = tsf.certificates.audit(ex.model, gains, phi=28.5, xbar=ex.xbar, resolution=21)
         >>> result.ok, result.failing_points("vdot").shape[1]
         (False, 2)
         """

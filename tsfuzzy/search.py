@@ -34,14 +34,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import optimize
 
-from . import _validation, certificates, doa, regions
+from . import _validation, certificates, designs, doa, regions
 from . import methods as _methods
 from ._sweep import certified_bisection, map_tasks
 from ._validation import positive_scalar, real_array
 from .certificates import check_decrease
-from .designs import Design
-from .local import LocalDesign, design_local
-from .models import TSModel
+from .local import design_local
+from .models import TSModel, check_model
+from .results import Design, LocalDesign
 
 __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "best_alpha", "doa_area_search", "largest_phi"]
 
@@ -51,8 +51,31 @@ _FLF_METHODS = tuple(m for m in _methods.REGION_METHODS if _methods.METHODS[m].u
 
 # -- results ----------------------------------------------------------------------------
 
+class _Certified:
+    """The result vocabulary of a search: ``ok`` is ``certified``; ``message`` says why
+    its best point is not certified (``""`` if it is)."""
+
+    @property
+    def ok(self) -> bool:
+        """The result vocabulary's pass/fail: ``certified``."""
+        return self.certified
+
+    @property
+    def message(self) -> str:
+        """Why the search's best point is not certified (``""`` if it is)."""
+        if self.certified:
+            return ""
+        d = self.design
+        if d is None:
+            return "no design was certified feasible"
+        return d.message if not d.feasible else self._why_not()
+
+    def _why_not(self) -> str:
+        return "the design fails the sampled decrease (check_decrease)"
+
+
 @dataclass(frozen=True, eq=False)
-class AlphaSearch:
+class AlphaSearch(_Certified):
     """Result of :func:`best_alpha`.
 
     Attributes
@@ -114,7 +137,7 @@ class AlphaSearch:
 
 
 @dataclass(frozen=True, eq=False)
-class DoaSearch:
+class DoaSearch(_Certified):
     """Result of :func:`doa_area_search`.
 
     Attributes
@@ -181,6 +204,14 @@ class DoaSearch:
     n_grid: int
     n_refine: int
     wall_time: float
+
+    def _why_not(self) -> str:
+        return self.audit.message if self.audit is not None else "not audited"
+
+    @property
+    def n_designs(self) -> int:
+        """Designs solved: ``n_grid + n_refine``."""
+        return self.n_grid + self.n_refine
 
 
 # -- validation -------------------------------------------------------------------------
@@ -326,7 +357,7 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
         for al, v in evals[alphas.size:]:
             if v > best_v:
                 best_a, best_v, refined = al, v, True
-    design = regions.design_method(method, family(a, best_v), best_a, phi)
+    design = designs.design_method(method, family(a, best_v), best_a, phi)
     dec = bool(design.feasible and check_decrease(design).ok)
     return AlphaSearch(method=method, a=a, alphas=alphas, b_max=np.where(
         np.isfinite(values), values, np.nan), grid_alpha=float(alphas[k]),
@@ -435,7 +466,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
     start = time.perf_counter()
     dg = _validation.boolean("derivative_gain", derivative_gain)
     refine = _validation.boolean("refine", refine)
-    model = _validation.check_model(model)
+    model = check_model(model)
     alphas, phis = _axis("alphas", alphas), _axis("phis", phis)
     if dg:
         if mus is None:
@@ -586,7 +617,7 @@ def _certify_best(space: _DoaSpace, y0: tuple, grid_area: float) -> tuple:
 # -- the largest derivative bound ------------------------------------------------------------
 
 @dataclass(frozen=True, eq=False)
-class PhiSearch:
+class PhiSearch(_Certified):
     """Result of :func:`largest_phi`.
 
     Attributes
@@ -678,7 +709,7 @@ def largest_phi(model: TSModel, method: str, alpha: float, *,
     """
     if method not in _FLF_METHODS:
         raise ValueError(f"method must be one of {_FLF_METHODS}, got {method!r}")
-    model = _validation.check_model(model)
+    model = check_model(model)
     alpha = positive_scalar("alpha", alpha)
     rtol = positive_scalar("rtol", rtol)
     br = real_array("bracket", bracket)
@@ -690,7 +721,7 @@ def largest_phi(model: TSModel, method: str, alpha: float, *,
 
     def design(phi: float) -> Design:
         nonlocal all_ok
-        d = regions.design_method(method, model, alpha, phi)
+        d = designs.design_method(method, model, alpha, phi)
         if d.feasible and not check_decrease(d).ok:
             all_ok = False
         return d

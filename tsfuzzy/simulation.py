@@ -26,7 +26,7 @@ from scipy.integrate import solve_ivp
 
 from . import _validation
 from ._validation import real_array
-from .models import TSModel, blend
+from .models import TSModel, blend, check_model
 
 __all__ = [
     "COND_MAX",
@@ -135,7 +135,7 @@ def loop_matrix(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
     >>> M.shape, bool(np.all(np.abs(np.diag(M)) >= 0.83))
     ((2, 2), True)
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L = _gains(model, design)
     return _loop(model, K, L, model.state(x))[0]
 
@@ -189,7 +189,7 @@ def solve_hdot(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
     >>> hdot.shape, bool(abs(hdot.sum()) < 1e-12)  # the grades sum to one, so hdot to zero
     ((2,), True)
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L = _gains(model, design)
     return _solve(model, K, L, model.state(x))
 
@@ -240,7 +240,7 @@ def closed_loop_field(model: TSModel, design: Any, x: ArrayLike) -> tuple[np.nda
     >>> bool(np.allclose(xdot, ex.model.dynamics([0.5, 0.5], u)))
     True
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L = _gains(model, design)
     return _field(model, K, L, model.state(x))
 
@@ -274,7 +274,7 @@ def closed_loop(model: TSModel, design: Any) -> Callable[[float, np.ndarray],
     >>> f(0.0, np.array([0.5, 0.5])).shape
     (2,)
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L = _gains(model, design)
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
@@ -300,7 +300,8 @@ class SimulationResult:
     left_box : bool
         True if the integration stopped because the state reached the box's edge.
     success : bool
-        ``solve_ivp``'s success flag (True also when stopped by the box event).
+        ``solve_ivp``'s success flag (True also when stopped by the box event); also
+        ``ok``, the result vocabulary's pass/fail.
     message : str
         ``solve_ivp``'s message, or why the integration stopped.
 
@@ -326,6 +327,11 @@ class SimulationResult:
     left_box: bool
     success: bool
     message: str
+
+    @property
+    def ok(self) -> bool:
+        """The result vocabulary's pass/fail: ``success``."""
+        return self.success
 
 
 def simulate(model: TSModel, design: Any, x0: ArrayLike,
@@ -377,7 +383,7 @@ def simulate(model: TSModel, design: Any, x0: ArrayLike,
     >>> bool(np.linalg.norm(res.x[-1]) < 1e-2 * np.linalg.norm(res.x[0]))
     True
     """
-    model = _validation.check_model(model)
+    model = check_model(model)
     K, L = _gains(model, design)
     x0 = real_array("x0", x0)
     if x0.shape != (model.n,):

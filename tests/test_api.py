@@ -1,0 +1,148 @@
+"""The public API: one home per name, the old import paths kept with a warning.
+
+* No public name is in the ``__all__`` of two public submodules (``tsfuzzy/__init__.py``
+  re-exports, which is fine), and every name of an ``__all__`` exists.
+* Every name that moved still imports from its old module, with a ``DeprecationWarning``
+  that names the new home, and is the object of the new home.
+* No public submodule has a module ``__getattr__`` other than the deprecation one.
+* One result vocabulary: every result with a pass/fail says ``ok`` and ``message``;
+  counts are ``n_*``, timings ``wall_time`` / ``solve_time``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import pkgutil
+import typing
+from collections import defaultdict
+
+import pytest
+
+import tsfuzzy as tsf
+
+PUBLIC = sorted(m.name for m in pkgutil.iter_modules(tsf.__path__)
+                if not m.name.startswith("_"))
+
+#: (old module, name, new home "module:attribute" or None when the value is not an
+#: attribute of one module)
+MOVED = [
+    ("designs", "DecreaseCheck", "results:DecreaseCheck"),
+    ("designs", "check_decrease", "certificates:check_decrease"),
+    ("designs", "evaluate_blocks", "certificates:evaluate_blocks"),
+    ("local", "evaluate_local_blocks", "certificates:evaluate_local_blocks"),
+    ("local", "gain_form_margins", "certificates:gain_form_margins"),
+    ("local", "SOLVER_DEFAULTS", None),
+    ("doa", "AuditResult", "results:AuditResult"),
+    ("doa", "audit", "certificates:audit"),
+    ("doa", "lyapunov_derivative", "certificates:lyapunov_derivative"),
+    ("regions", "METHODS", "methods:REGION_METHODS"),
+    ("regions", "design_method", "designs:design_method"),
+    ("results", "VERDICTS", "results:DESIGN_VERDICTS"),
+]
+
+
+def test_no_public_name_has_two_homes():
+    homes = defaultdict(list)
+    for name in PUBLIC:
+        mod = importlib.import_module(f"tsfuzzy.{name}")
+        for public in getattr(mod, "__all__", ()):
+            assert hasattr(mod, public), f"tsfuzzy.{name}.__all__ lists missing {public}"
+            homes[public].append(name)
+    twice = {k: v for k, v in homes.items() if len(v) > 1}
+    assert twice == {}
+
+
+def test_every_module_has_an_all():
+    for name in PUBLIC:
+        assert isinstance(importlib.import_module(f"tsfuzzy.{name}").__all__, list), name
+
+
+def test_top_level_names_come_from_one_submodule_each():
+    for public in tsf.__all__:
+        obj = getattr(tsf, public)
+        if isinstance(obj, type(tsf)):  # a submodule
+            continue
+        owners = [m for m in PUBLIC
+                  if public in importlib.import_module(f"tsfuzzy.{m}").__all__]
+        assert len(owners) == 1, (public, owners)
+        assert getattr(importlib.import_module(f"tsfuzzy.{owners[0]}"), public) is obj
+
+
+@pytest.mark.parametrize("old, name, new", MOVED)
+def test_moved_names_still_import_with_a_warning(old, name, new):
+    mod = importlib.import_module(f"tsfuzzy.{old}")
+    assert name not in mod.__all__
+    with pytest.warns(DeprecationWarning, match=f"tsfuzzy.{old}.{name} is deprecated"):
+        value = getattr(mod, name)
+    if new is not None:
+        home, attr = new.split(":")
+        assert value is getattr(importlib.import_module(f"tsfuzzy.{home}"), attr)
+    with pytest.warns(DeprecationWarning):  # the from-import form asks the same hook
+        exec(f"from tsfuzzy.{old} import {name}", {})  # noqa: S102 - a fixed statement
+
+
+def test_old_solver_defaults_are_the_defaults_in_use():
+    with pytest.warns(DeprecationWarning, match="solver_options"):
+        old = tsf.local.SOLVER_DEFAULTS
+    assert old == {"max_step_fraction": 0.95}
+
+
+def test_unknown_names_still_raise_attribute_error():
+    for name in PUBLIC:
+        mod = importlib.import_module(f"tsfuzzy.{name}")
+        with pytest.raises(AttributeError, match="no attribute"):
+            mod.no_such_name  # noqa: B018
+
+
+def test_only_deprecation_hooks():
+    for name in PUBLIC:
+        hook = getattr(importlib.import_module(f"tsfuzzy.{name}"), "__getattr__", None)
+        if hook is not None:
+            assert hook.__module__ == "tsfuzzy._deprecated", name
+
+
+# -- one result vocabulary (book/api.md, "Results") -------------------------------------
+
+def _result_classes():
+    from tsfuzzy import ensemble, readings, regions, results, search, simulation
+    return {
+        "pass_fail": [results.Design, results.LocalDesign, results.FarkasCertificate,
+                      results.DecreaseCheck, results.AuditResult,
+                      simulation.SimulationResult, search.AlphaSearch, search.PhiSearch,
+                      search.DoaSearch],
+        "measurement": [regions.FeasibilityGrid, regions.Frontier, tsf.doa.LevelSet,
+                        tsf.doa.AreaStudy, ensemble.Basin, ensemble.EnsembleResult,
+                        readings.ReadingResult],
+    }
+
+
+def test_every_pass_fail_result_says_ok_and_why():
+    for cls in _result_classes()["pass_fail"]:
+        names = {f.name for f in dataclasses.fields(cls)}
+        for word in ("ok", "message"):
+            assert word in names or isinstance(getattr(cls, word, None), property), \
+                (cls.__name__, word)
+
+
+def test_counts_and_timings_are_named_alike():
+    classes = [c for group in _result_classes().values() for c in group]
+    for cls in classes:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if hints.get(f.name) is int and f.name != "resolution":  # a count
+                assert f.name.startswith("n_") or isinstance(
+                    getattr(cls, "n_" + f.name, None), property), (cls.__name__, f.name)
+            assert not f.name.endswith(("_s", "_seconds", "elapsed")), (cls.__name__, f.name)
+            if "time" in f.name and hints.get(f.name) is float and f.name not in (
+                    "t_final", "settling_time"):
+                assert f.name in ("wall_time", "solve_time"), (cls.__name__, f.name)
+
+
+def test_the_vocabulary_agrees_with_the_old_names():
+    d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    assert d.ok is d.feasible is True and d.verdict == "feasible"
+    bad = tsf.design_global(tsf.examples.stabilization_example(10.0, 2.0), 0.04, 1.0)
+    assert bad.ok is False and bad.infeasibility.ok is bad.infeasibility.certified is True
+    check = tsf.check_decrease(d, n_samples=5)
+    assert check.ok and check.message == ""

@@ -1,0 +1,228 @@
+"""The one solve-and-certify path behind every design (private).
+
+A design names a :class:`~tsfuzzy.methods.Method`, the model data and the options of the
+solve (:class:`~tsfuzzy._solve.options.SolveOptions`, checked once before any solve);
+this package poses the method's blocks, solves, reads the decision variables back and
+hands the numbers to the numpy certificates of :mod:`tsfuzzy._certify`, which import no
+solver:
+
+* ``"feasible"`` when the blocks re-evaluated at the returned numbers pass the
+  acceptance rule (:func:`tsfuzzy._certify.accept`) and the slack matrix is invertible;
+* ``"infeasible"`` when, for the bounded form, the solver's dual multipliers of the block
+  constraints pass the Farkas check (:func:`tsfuzzy._certify.farkas`);
+* ``"undecided"`` otherwise. The solver's status decides nothing.
+
+One idea per module, the data flowing one way:
+
+==================  =================================================================
+``options``         :class:`SolveOptions`: solver, settings, early stop, path; defaults
+``formulation``     :class:`Formulation`: the problem as data (bounded or log det form)
+``cvxpy_path``      the formulation as a ``cvxpy.Problem`` (DPP), ``problem.solve``
+``fast_path``       Clarabel on cvxpy's re-parametrised data (cvxpy internals: only here)
+``direct``          the bounded form's conic data assembled with numpy, for Clarabel
+``clarabel``        the one call into Clarabel of our own data, and its early stop
+``problem``         :class:`Compiled`: the three paths of one formulation, the choice
+``cache``           the bounded LRU cache of compiled problems
+==================  =================================================================
+
+The three paths. With Clarabel, a parametric bounded-form problem is re-solved on the
+*fast* path: cvxpy's stored parameter-to-data map is applied to the new parameter vector
+and Clarabel is called directly. Large bounded-form problems (at least
+:data:`~tsfuzzy._solve.direct.DIRECT_MIN_ENTRIES` block entries) take the *direct* path:
+the data are assembled with numpy, without cvxpy's compilation, and Clarabel is stopped
+early by default once ``t < 0`` is won (:func:`~tsfuzzy._solve.clarabel.early_stop_rule`;
+a stopped point that fails the certificate is solved again without the stop, so the stop
+never decides a verdict). Every other problem (Theorem 3's log det form, any other
+solver) is solved by ``cvxpy.Problem.solve``. ``solver_options={"path": ...}`` picks one;
+the path taken, and a fallback with its reason, are recorded on every result.
+
+Every solver warning is handled here and nowhere else, and no solver exception reaches a
+caller: it becomes an :class:`Outcome` with status ``"solver_error"``, verdict
+``"undecided"`` and the reason in its message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._certify import Coefficients, accept, family_margins, farkas
+from ..results import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
+from .cache import CacheInfo, LRUCache
+from .clarabel import EARLY_STOP_RES, STOPPED_EARLY, early_stop_rule, run_clarabel
+from .direct import DIRECT_MIN_ENTRIES
+from .formulation import Formulation
+from .options import (
+    CLARABEL,
+    DEFAULTS,
+    DIRECT_DEFAULTS,
+    EARLY_STOP,
+    PATHS,
+    SolveOptions,
+    solver_name,
+)
+from .problem import Compiled, RawSolution
+
+__all__ = [
+    "CLARABEL",
+    "DEFAULTS",
+    "DIRECT_DEFAULTS",
+    "DIRECT_MIN_ENTRIES",
+    "EARLY_STOP",
+    "EARLY_STOP_RES",
+    "PATHS",
+    "STOPPED_EARLY",
+    "CacheInfo",
+    "Compiled",
+    "Formulation",
+    "Outcome",
+    "RawSolution",
+    "SolveOptions",
+    "cache_info",
+    "clear_cache",
+    "compiled",
+    "early_stop_rule",
+    "run_clarabel",
+    "solve_and_certify",
+    "solver_name",
+]
+
+CACHE_SIZE = 64
+_cache = LRUCache(CACHE_SIZE)
+
+
+def compiled(form: Formulation) -> Compiled:
+    """The compiled problem of ``form``, from the cache or built (and cached)."""
+    return _cache.get(form.key() if form.cache else None, lambda: Compiled(form))
+
+
+def clear_cache() -> None:
+    """Forget every compiled problem and reset the counters."""
+    _cache.clear()
+
+
+def cache_info() -> CacheInfo:
+    """``(hits, misses, size, maxsize)`` of the cache of compiled problems."""
+    return _cache.info()
+
+
+@dataclass
+class Outcome:
+    """A solved and certified condition: what every design result is made of."""
+
+    status: str
+    solve_time: float
+    objective: float
+    values: dict = field(default_factory=dict)
+    message: str = ""
+    margin: float = float("nan")
+    block_margins: dict = field(default_factory=dict)
+    family_margins: dict = field(default_factory=dict)
+    K: np.ndarray | None = None
+    L: np.ndarray | None = None
+    P: np.ndarray | None = None
+    verdict: str = UNDECIDED
+    infeasibility: FarkasCertificate | None = None
+    options: SolveOptions | None = None
+    path: str = ""
+    fallback: str = ""
+
+    @property
+    def feasible(self) -> bool:
+        """Whether the numbers passed the acceptance rule (``verdict == "feasible"``)."""
+        return self.verdict == FEASIBLE
+
+
+def solve_and_certify(form: Formulation, options: SolveOptions, *, margin_tol: float,
+                      tol: float = 0.0) -> Outcome:
+    """Compile (or reuse), solve, read back, re-evaluate with numpy, recover, decide.
+
+    A run stopped early whose point is not certified is solved again without the stop;
+    its ``solve_time`` is then the sum of both runs.
+
+    Parameters
+    ----------
+    form : Formulation
+    options : SolveOptions
+        From :meth:`SolveOptions.parse` with the form's objective.
+    margin_tol, tol : float
+        The acceptance rule's margins (:func:`tsfuzzy._certify.accept`).
+
+    Returns
+    -------
+    Outcome
+    """
+    if not isinstance(options, SolveOptions):
+        raise TypeError(f"options must be a SolveOptions, got {type(options).__name__}")
+    if options.objective != form.objective:
+        raise ValueError(f"options are for the {options.objective} form, the formulation "
+                         f"is {form.objective}")
+    prob = compiled(form)
+    first = prob.solve(form.data, options)
+    if first.status == STOPPED_EARLY:
+        out = _outcome(form, first, options, margin_tol=margin_tol, tol=tol,
+                       farkas_check=False)
+        if out.feasible:
+            return out
+        again = prob.solve(form.data, options, early_stop=None)
+        out = _outcome(form, again, options, margin_tol=margin_tol, tol=tol, prob=prob)
+        out.solve_time += first.solve_time
+        return out
+    return _outcome(form, first, options, margin_tol=margin_tol, tol=tol, prob=prob)
+
+
+def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
+             margin_tol: float, tol: float, farkas_check: bool = True,
+             prob: Compiled | None = None) -> Outcome:
+    """Re-evaluate with numpy, recover and decide one solver answer."""
+    method, r, n, m = form.method, form.r, form.n, form.m
+    nan_g = np.full((r, m, n), np.nan)
+    out = Outcome(raw.status, raw.solve_time, raw.objective, raw.values or {}, raw.message,
+                  K=nan_g, L=nan_g.copy() if method.derivative_gain else np.zeros((r, m, n)),
+                  P=np.full((r, n, n), np.nan), options=options, path=raw.path,
+                  fallback=raw.fallback)
+    coef = raw.coefficients
+    if coef is None and prob is not None and form.objective == "bounded" \
+            and form.congruence is None:  # a sweep's map serves both checks
+        coef = prob.coefficients(form.data, evaluate=False)
+    raw.coefficients = coef
+    if raw.values is not None:
+        out.block_margins, out.family_margins = family_margins(method, raw.values,
+                                                               form.data, r, n, m, coef)
+        ok, out.margin, message = accept(method, out.block_margins, out.family_margins,
+                                         margin_tol=margin_tol, tol=tol, status=raw.status)
+        try:
+            out.K, out.L, out.P = method.recover(raw.values, r, n, m)
+        except np.linalg.LinAlgError:
+            out.L = nan_g.copy()
+            ok, message = False, ("the returned slack matrix is singular: no gains can be "
+                                  "recovered")
+        out.message = message
+        if ok:
+            out.verdict = FEASIBLE
+    if not out.feasible and farkas_check and form.objective == "bounded":
+        _infeasibility(out, form, raw, prob)
+    return out
+
+
+def _infeasibility(out: Outcome, form: Formulation, raw: RawSolution,
+                   prob: Compiled | None) -> None:
+    """Run the Farkas check on the multipliers and set the verdict and message."""
+    if form.congruence is not None:  # pragma: no cover - the bounded forms have none
+        out.infeasibility = FarkasCertificate(False, "the blocks are posed scaled")
+    else:
+        coef = raw.coefficients
+        if coef is None and raw.duals is not None:
+            coef = prob.coefficients(form.data) if prob is not None else \
+                Coefficients.of_method(form.method, form.data, form.r, form.n, form.m)
+        out.infeasibility = farkas(coef, raw.duals)
+    cert = out.infeasibility
+    if cert.certified:
+        out.verdict = INFEASIBLE
+        out.message = ("certified infeasible: the solver's multipliers, projected onto the "
+                       "equations of a Farkas certificate, are proven positive definite, so "
+                       "no decision variables satisfy the blocks (see infeasibility)")
+    else:
+        note = f"undecided: no Farkas certificate ({cert.message})"
+        out.message = f"{out.message}; {note}" if out.message else note

@@ -1,0 +1,95 @@
+"""The direct path: the bounded form's conic data assembled with numpy for Clarabel.
+
+Large bounded-form problems (at least :data:`DIRECT_MIN_ENTRIES` block entries) are not
+compiled by cvxpy at all: every block is evaluated once on affine variables
+(:class:`tsfuzzy._certify.Coefficients`, the unit basis of the decision entries), which
+gives its coefficients exactly, and the same problem is solved (same variables, box and
+objective) without cvxpy's per-expression compilation, which dominates at scale. The same
+coefficients serve the Farkas check of an infeasible answer. ``tests/test_solve.py``
+checks the assembly against the blocks evaluated in numpy and its answers against
+``problem.solve``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+
+from .._certify import Coefficients, group_variables, np_bmat, variable_layout
+from ..lmis import VariableSpec
+from .clarabel import run_clarabel
+from .formulation import Formulation
+
+#: Bounded-form problems with at least this many block entries (sum of the squared block
+#: sizes) take the direct path by default (``path="auto"``): there cvxpy's compilation
+#: costs seconds and the re-assembly at each solve a small fraction of Clarabel's time.
+DIRECT_MIN_ENTRIES = 2000
+
+
+def block_entries(form: Formulation, specs: list[VariableSpec]) -> int:
+    """The sum of the squared block sizes of ``form`` (blocks evaluated at zero)."""
+    zeros = group_variables(specs, lambda spec: np.zeros(spec.shape))
+    return sum(G.shape[0] ** 2 for blocks in
+               form.method.blocks(zeros, form.data, np_bmat).values() for _, G in blocks)
+
+
+class Direct:
+    """The bounded form at ``A x + s = b``: the box ``|x| <= 1`` above the blocks' svec
+    rows, ``-svec(I)`` in the column of ``t``, ``min t``."""
+
+    def __init__(self, form: Formulation, specs: list[VariableSpec]) -> None:
+        import clarabel
+
+        if form.objective != "bounded" or not form.svec or form.congruence is not None:
+            raise ValueError("the direct assembly poses the bounded form with svec "
+                             "variables and no congruence")
+        self._clarabel = clarabel
+        self.form = form
+        self.specs = specs
+        self.offsets, self.nx = variable_layout(specs)  # t is x[nx]
+        self.nvar = self.nx + 1
+        self.entries = block_entries(form, specs)
+
+    def assemble(self, data: dict) -> tuple[Any, np.ndarray, list, Coefficients]:
+        """``(A, b, cones, coefficients)`` of the bounded form at ``data``."""
+        f = self.form
+        coef = Coefficients.of_method(f.method, data, f.r, f.n, f.m)
+        nx = self.nx
+        box = sparse.vstack([sparse.eye(nx, self.nvar), -sparse.eye(nx, self.nvar)])
+        diag = np.flatnonzero(coef.diag)  # -t on the diagonal of every block
+        tcol = sparse.csr_matrix((-np.ones(len(diag)),
+                                  (diag, np.zeros(len(diag), dtype=int))),
+                                 shape=(coef.nrows, 1))
+        A = sparse.vstack([box, sparse.hstack([coef.A, tcol])]).tocsc()
+        b = np.concatenate([np.ones(2 * nx), -coef.b0])
+        cones = [self._clarabel.NonnegativeConeT(2 * nx)] + \
+            [self._clarabel.PSDTriangleConeT(s) for s in coef.sizes]
+        return A, b, cones, coef
+
+    def data(self, data: dict) -> tuple[Any, np.ndarray, list]:
+        """``(A, b, cones)`` of the bounded form at ``data``."""
+        return self.assemble(data)[:3]
+
+    def solve(self, data: dict, settings: dict, early_stop: float | None = None,
+              ) -> tuple[str, float, np.ndarray | None, np.ndarray | None, Coefficients]:
+        """``(status, solve_time, x, duals, coefficients)`` of one Clarabel run; the
+        duals are the PSD cones' part of Clarabel's ``z``, the svec of the block
+        multipliers stacked in the rows of the coefficients."""
+        A, b, cones, coef = self.assemble(data)
+        q = np.zeros(self.nvar)
+        q[self.nx] = 1.0
+        P = sparse.csc_matrix((self.nvar, self.nvar))
+        status, solve_time, x, z = run_clarabel(P, q, A, b, cones, settings, early_stop)
+        duals = None if z is None else z[2 * self.nx:]
+        return status, solve_time, x, duals, coef
+
+    def value(self, k: int, x: np.ndarray) -> np.ndarray:
+        """Entries of the ``k``-th variable (``svec`` for a symmetric one) or of ``t``."""
+        if k == len(self.specs):
+            return x[self.nx:self.nx + 1]
+        o, size = self.offsets[k]
+        spec = self.specs[k]
+        v = x[o:o + size]
+        return v if spec.symmetric else v.reshape(spec.shape, order="F")

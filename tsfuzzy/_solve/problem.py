@@ -1,0 +1,229 @@
+"""One compiled problem of a formulation and the choice of its path to the solver.
+
+A :class:`Compiled` holds what a formulation needs on each path (the direct assembly,
+the cvxpy problem, the fast path over it, each built when first needed), picks the path
+of :class:`~tsfuzzy._solve.options.SolveOptions`, and returns a :class:`RawSolution`:
+the decision variables read back, the multipliers of the block constraints, the path
+taken and the reason of any fallback. It never raises: a solver exception becomes a
+``"solver_error"`` solution with the reason in its message.
+"""
+
+from __future__ import annotations
+
+import threading
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._certify import CoefficientMap, Coefficients
+from .cvxpy_path import CvxpyProblem
+from .direct import DIRECT_MIN_ENTRIES, Direct
+from .fast_path import FastPath
+from .formulation import Formulation, duplication
+from .options import CLARABEL, SolveOptions
+
+#: A small compiled problem builds its coefficient map for the Farkas check at this
+#: many requests (a sweep), not for a single design.
+COEF_MAP_AFTER = 3
+
+
+@dataclass
+class RawSolution:
+    """What one solve returned, before any certificate.
+
+    Attributes
+    ----------
+    status : str
+        The solver's status in cvxpy's words, ``"stopped_early"`` or ``"solver_error"``.
+    solve_time : float
+        The solver's own time, s (NaN if unknown).
+    objective : float
+        ``t`` of the bounded form at the point (NaN otherwise).
+    values : dict or None
+        The decision variables by name (stacked ``(r, ...)`` for indexed ones); None if
+        the solver returned no finite point.
+    message : str
+        Why there is no point ("" if there is one).
+    duals : list of ndarray, ndarray or None
+        The block multipliers: matrices (cvxpy path), or their svec stacked in the order
+        of the blocks (fast and direct paths).
+    coefficients : Coefficients or None
+        The direct path's assembly (reused by the Farkas check).
+    path : {"cvxpy", "fast", "direct"}
+        The path taken.
+    fallback : str
+        Why the path asked for was not taken ("" if it was).
+    """
+
+    status: str
+    solve_time: float
+    objective: float
+    values: dict | None
+    message: str = ""
+    duals: Any = None
+    coefficients: Coefficients | None = None
+    path: str = "cvxpy"
+    fallback: str = ""
+
+
+class Compiled:
+    """A formulation ready to be solved on any path, re-solvable with new data."""
+
+    def __init__(self, form: Formulation) -> None:
+        self.lock = threading.Lock()
+        self.form = form
+        self.specs = form.method.variables(form.r, form.n, form.m)
+        self.direct: Direct | None = None
+        self.direct_error = ""
+        if form.objective == "bounded" and form.svec and form.congruence is None:
+            try:
+                self.direct = Direct(form, self.specs)
+            except Exception as exc:  # noqa: BLE001 - recorded; cvxpy compiles instead
+                self.direct_error = f"{type(exc).__name__}: {exc}"
+        #: ``path="auto"`` takes the direct assembly
+        self.auto_direct = (self.direct is not None
+                            and self.direct.entries >= DIRECT_MIN_ENTRIES)
+        self._cvxpy: CvxpyProblem | None = None
+        self.fast: FastPath | None = None
+        self.fast_error = ""
+        self._coef_lock = threading.Lock()
+        self._coef_requests = 0
+        self._coef_map: CoefficientMap | None = None
+        self._coef_map_failed = False
+        if not self.auto_direct:
+            self._cvxpy = CvxpyProblem(form, self.specs)
+
+    @property
+    def cvxpy(self) -> CvxpyProblem:
+        """The cvxpy problem, compiled when first needed."""
+        if self._cvxpy is None:
+            self._cvxpy = CvxpyProblem(self.form, self.specs)
+        return self._cvxpy
+
+    @property
+    def problem(self) -> Any:
+        """The ``cvxpy.Problem`` (compiled when first needed)."""
+        return self.cvxpy.problem
+
+    def coefficients(self, data: dict, evaluate: bool = True) -> Coefficients | None:
+        """The blocks' coefficients at ``data`` for the numpy checks (None if
+        ``evaluate`` is False and the map does not serve ``data``).
+
+        Evaluated with numpy (``tsfuzzy._certify``); from the :data:`COEF_MAP_AFTER`-th
+        request on, a small parametric problem builds a
+        :class:`~tsfuzzy._certify.CoefficientMap` (the coefficients as an affine
+        function of the parameter data) and serves every data with the same constants
+        from it.
+        """
+        f = self.form
+        with self._coef_lock:
+            self._coef_requests += 1
+            cmap = self._coef_map
+            if (cmap is None and not self._coef_map_failed and f.parameters
+                    and not self.auto_direct and self._coef_requests >= COEF_MAP_AFTER):
+                try:
+                    cmap = self._coef_map = CoefficientMap(f.method, f.data, f.parameters,
+                                                           f.r, f.n, f.m)
+                except ValueError:
+                    self._coef_map_failed = True
+        if cmap is not None and cmap.matches(data):
+            return cmap(data, check=False)
+        return Coefficients.of_method(f.method, data, f.r, f.n, f.m) if evaluate else None
+
+    def choose_path(self, options: SolveOptions) -> tuple[str, str]:
+        """``(path, fallback)``: the path ``options`` lead to for this problem, and why
+        it is not the one asked for ("" if it is)."""
+        asked = options.path
+        clarabel = options.solver == CLARABEL and self.form.objective == "bounded"
+        if asked == "cvxpy" or not clarabel:
+            return "cvxpy", ""
+        why = ""
+        if asked == "direct" or (asked == "auto" and self.auto_direct):
+            if self.direct is not None:
+                return "direct", ""
+            why = "direct assembly unavailable: " + (self.direct_error or "not this form")
+        if self.form.svec and self.form.parameters:
+            return "fast", why
+        if asked != "auto":
+            note = "the fast path needs a parametric problem with svec variables"
+            why = f"{why}; {note}" if why else note
+        return "cvxpy", why
+
+    def solve(self, data: dict, options: SolveOptions,
+              early_stop: float | None | str = "auto") -> RawSolution:
+        """Solve at ``data`` on the path of ``options``; never raises.
+
+        ``early_stop`` overrides the options' (``"auto"``: keep them); a fallback from
+        the fast path to ``problem.solve`` is recorded with its reason.
+        """
+        path, fallback = self.choose_path(options)
+        rho = options.early_stop_on(path) if early_stop == "auto" else early_stop
+        with self.lock:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    if path == "direct":
+                        status, time_, x, duals, coef = self.direct.solve(
+                            data, options.solver_settings("direct"), rho)
+                        return self._read(status, time_, x, self.direct.value, duals,
+                                          coef, path, fallback)
+                    values_in = self.cvxpy.parameter_values(data)
+                    if path == "fast":
+                        fast = self._fast_path(values_in)
+                        if fast is not None:
+                            status, time_, x, duals = fast.solve(
+                                values_in, options.solver_settings("fast"), rho)
+                            return self._read(status, time_, x, fast.value, duals, None,
+                                              path, fallback)
+                        note = f"fast path unavailable: {self.fast_error}"
+                        fallback = f"{fallback}; {note}" if fallback else note
+                    status, time_, value, duals = self.cvxpy.solve(
+                        values_in, options.solver, options.solver_settings("cvxpy"))
+                    return self._read(status, time_, value is not None,
+                                      (lambda k, _: value(k)) if value else None, duals,
+                                      None, "cvxpy", fallback)
+            except Exception as exc:  # noqa: BLE001 - no solver exception reaches a caller
+                return RawSolution("solver_error", float("nan"), float("nan"), None,
+                                   f"the solver failed ({options.solver}): "
+                                   f"{type(exc).__name__}: {exc}", path=path,
+                                   fallback=fallback)
+
+    def _fast_path(self, values_in: dict) -> FastPath | None:
+        if self.fast is None and not self.fast_error:
+            self.cvxpy.set_parameters(values_in)
+            try:
+                self.fast = FastPath(self.cvxpy)
+            except Exception as exc:  # noqa: BLE001 - recorded; problem.solve instead
+                self.fast_error = f"{type(exc).__name__}: {exc}"
+        return self.fast
+
+    def _read(self, status: str, solve_time: float, x: Any, value: Callable | None,
+              duals: Any, coef: Coefficients | None, path: str,
+              fallback: str) -> RawSolution:
+        def raw(objective: float, values: dict | None, message: str) -> RawSolution:
+            return RawSolution(status, solve_time, objective, values, message, duals,
+                               coef, path, fallback)
+
+        if x is None or x is False:
+            return raw(float("nan"), None, f"the solver returned no point (status {status})")
+        values: dict[str, Any] = {}
+        for k, spec in enumerate(self.specs):
+            val = np.array(value(k, x), dtype=float)
+            if spec.symmetric:
+                if self.form.svec:
+                    val = (duplication(spec.shape[0]) @ val).reshape(spec.shape, order="F")
+                else:
+                    val = 0.5 * (val + val.T)
+            if spec.index is None:
+                values[spec.name] = val
+            else:
+                values.setdefault(spec.name, []).append(val)
+        values = {k: (np.stack(v) if isinstance(v, list) else v) for k, v in values.items()}
+        if not all(np.all(np.isfinite(v)) for v in values.values()):
+            return raw(float("nan"), None, f"the solver returned NaN (status {status})")
+        t_opt = float("nan") if self.form.objective != "bounded" else \
+            float(np.asarray(value(len(self.specs), x)).reshape(-1)[0])
+        return raw(t_opt, values, "")
