@@ -146,3 +146,75 @@ def test_the_vocabulary_agrees_with_the_old_names():
     assert bad.ok is False and bad.infeasibility.ok is bad.infeasibility.certified is True
     check = tsf.check_decrease(d, n_samples=5)
     assert check.ok and check.message == ""
+
+
+# -- imports: one direction, none inside functions ---------------------------------------
+
+def _targets(node, package: str) -> list[str]:
+    """The tsfuzzy modules (or module attributes) an import statement names."""
+    import ast
+
+    if isinstance(node, ast.ImportFrom) and node.level:
+        base = package.split(".")
+        base = base[:len(base) - node.level + 1]
+        mod = ".".join(base + ([node.module] if node.module else []))
+        return [mod + "." + a.name if not node.module else mod for a in node.names]
+    if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("tsfuzzy"):
+        return [node.module]
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names if a.name.startswith("tsfuzzy")]
+    return []
+
+
+def _imports():
+    """Module -> (package-level imports of tsfuzzy modules, imports inside functions)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(tsf.__file__).parent
+    out = {}
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root.parent).with_suffix("")
+        name = ".".join(rel.parts).removesuffix(".__init__")
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        tree = ast.parse(path.read_text())
+        top = {t for node in tree.body for t in _targets(node, package)}
+        nested = {t for node in ast.walk(tree)
+                  if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+                  for inner in ast.walk(node) for t in _targets(inner, package)}
+        out[name] = (top, nested)
+    return out
+
+
+def test_no_tsfuzzy_import_inside_a_function():
+    # optional or heavy dependencies (Dask, matplotlib, solvers) may be imported late;
+    # a module of ours never is (that would hide a cycle)
+    nested = {m: sorted(n) for m, (_, n) in _imports().items() if n}
+    assert nested == {}
+
+
+def test_the_imports_have_no_cycle():
+    graph = _imports()
+    modules = set(graph)
+
+    def deps(m):
+        for d in graph[m][0]:
+            while d not in modules and "." in d:  # "tsfuzzy.lmis.VariableSpec" -> module
+                d = d.rpartition(".")[0]
+            if d in modules and d != m and not m.startswith(d + "."):
+                yield d
+
+    state: dict = {}
+
+    def visit(m, stack):
+        if state.get(m) == "done":
+            return
+        assert state.get(m) != "open", " -> ".join(stack + [m])
+        state[m] = "open"
+        for d in deps(m):
+            visit(d, stack + [m])
+        state[m] = "done"
+
+    for m in sorted(modules):
+        if m != "tsfuzzy":  # the package re-exports everything
+            visit(m, [])

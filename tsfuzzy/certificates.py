@@ -118,7 +118,7 @@ def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alph
     Returns
     -------
     dict of str to list of (label, ndarray)
-        Keys :data:`FAMILIES`. ``theo_suff`` blocks must be ``< 0``, the others ``<= 0``.
+        Keys :data:`tsfuzzy.local.FAMILIES`. ``theo_suff`` blocks must be ``< 0``, the others ``<= 0``.
 
     Examples
     --------

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import real_array
+from ._validation import integer, positive_scalar, real_array
 from .models import TSModel
 
 __all__ = [
@@ -263,8 +263,6 @@ def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> 
     >>> S.shape, bool(np.allclose(S, S.T)), bool(np.linalg.eigvalsh(S).min() >= 0.5)
     ((3, 3), True, True)
     """
-    from ._validation import integer, positive_scalar
-
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     n = integer("n", n, minimum=1)

@@ -4,7 +4,10 @@ No function here calls ``plt.show()`` or changes global ``rcParams``. The legend
 of the methods come from the registry (:attr:`tsfuzzy.methods.Method.legend`).
 """
 
+import numpy as np
+
 from . import methods as _methods
+from .simulation import closed_loop
 
 __all__ = ["FRONTIER_STYLES", "REGION_STYLES", "plot_box", "plot_feasibility_grid",
            "plot_frontier", "plot_level_set", "plot_phase_portrait"]
@@ -268,10 +271,6 @@ def plot_phase_portrait(ax, model, design, xbar, density=21, mask=None, **style)
     True
     >>> plt.close(fig)
     """
-    import numpy as np
-
-    from .simulation import closed_loop
-
     f = closed_loop(model, design)
     b = np.asarray(xbar, dtype=float)
     pts = [np.array([a, c]) for c in np.linspace(-b[1], b[1], density)
