@@ -527,3 +527,77 @@ def test_other_solver_does_not_depend_on_earlier_calls():
     assert other.status == "optimal"
     again = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
     assert first.margin == again.margin
+
+
+# -- Theorem 2 at the corners of the box (derivative_set="box") --------------------------------
+
+@pytest.mark.parametrize("gain", [True, False])
+def test_box_design_poses_theorem_2_at_the_corners(gain, own_decrease_check):
+    model = tsf.examples.stabilization_example(8.0, 1.2)
+    d = tsf.design_global(model, ALPHA, PHI, derivative_gain=gain, derivative_set="box")
+    assert d.method == ("global" if gain else "global-noL")
+    assert_allclose(d.vertices, tsf.polytope.box_vertices(-PHI, PHI, r=2))
+    assert len(d.block_margins) == 2 + 4 * 3  # r + 2^r r (r + 1) / 2
+    assert d.verdict == "feasible", d.message
+    assert recomputed_margin(d) == pytest.approx(d.margin, abs=1e-9)
+    assert tsf.check_decrease(d).ok  # at the corners too
+    worst, min_p = own_decrease_check(d)
+    assert worst < 0 and min_p > 0
+
+
+@pytest.mark.parametrize("a,b", [(0.0, 1.1), (4.0, 1.3), (10.0, 1.5)])
+def test_box_is_more_conservative_than_the_polytope(a, b):
+    # chapter 4: on the paper's example the box frontier is 0.2-0.4 below the polytope's;
+    # at these points Theorem 2 on D_p is feasible and on the box certified infeasible
+    model = tsf.examples.stabilization_example(a, b)
+    for gain in (True, False):
+        poly = tsf.design_global(model, ALPHA, PHI, derivative_gain=gain)
+        box = tsf.design_global(model, ALPHA, PHI, derivative_gain=gain,
+                                derivative_set="box")
+        assert poly.verdict == "feasible", (a, b, gain)
+        assert box.verdict == "infeasible", (a, b, gain)
+
+
+@pytest.mark.parametrize("phi", [0.1, 0.5])
+def test_a_box_solution_solves_theorem_2(model_r3, phi):
+    # D_p lies in the box: each polytope block is a convex combination of corner blocks,
+    # so the corners' solution satisfies Theorem 2 on D_p with at least its margin (for
+    # r = 3 no vertex of D_p is a corner)
+    box = tsf.design_global(model_r3, ALPHA, phi, derivative_set="box")
+    assert box.verdict == "feasible", box.message
+    vertices = tsf.derivative_vertices(-phi, phi, r=3)
+    assert not (np.abs(vertices) == phi).all(axis=1).any()
+    blocks = tsf.evaluate_blocks("global", model_r3, box.variables, alpha=ALPHA,
+                                 vertices=vertices)
+    margin = max(np.linalg.eigvalsh(0.5 * (G + G.T)).max() for _, G in blocks)
+    assert margin <= box.margin + 1e-12
+    assert tsf.design_global(model_r3, ALPHA, phi).verdict == "feasible"
+
+
+def test_box_design_default_is_the_polytope():
+    model = tsf.examples.stabilization_example(5.0, 1.25)
+    d0 = tsf.design_global(model, ALPHA, PHI)
+    d1 = tsf.design_global(model, ALPHA, PHI, derivative_set="polytope")
+    assert_allclose(d0.vertices, tsf.derivative_vertices(-PHI, PHI, r=2))
+    assert_allclose(d1.vertices, d0.vertices)
+    assert d0.verdict == d1.verdict and d0.margin == pytest.approx(d1.margin, abs=1e-9)
+
+
+def test_box_design_with_asymmetric_bounds():
+    model = tsf.examples.stabilization_example(5.0, 1.1)
+    d = tsf.design_global(model, ALPHA, lower=[-1.0, -0.5], upper=[0.5, 1.0],
+                          derivative_set="box")
+    assert_allclose(d.vertices, [[-1.0, -0.5], [-1.0, 1.0], [0.5, -0.5], [0.5, 1.0]])
+    assert d.verdict in ("feasible", "infeasible")
+
+
+@pytest.mark.parametrize("value", ["Box", "corners", None, 1, ("box",)])
+def test_box_design_rejects_an_unknown_derivative_set(value):
+    with pytest.raises(ValueError, match="derivative_set must be one of"):
+        tsf.design_global(FAMILY(0.0, 1.0), ALPHA, PHI, derivative_set=value)
+
+
+def test_box_design_still_refuses_an_empty_polytope():
+    with pytest.raises(ValueError, match="empty"):
+        tsf.design_global(FAMILY(0.0, 1.0), ALPHA, lower=[0.5, 0.5], upper=[1.0, 1.0],
+                          derivative_set="box")

@@ -130,6 +130,59 @@ def test_solver_failure_is_reported_not_raised(monkeypatch):
     assert "solver failed" in d.message
 
 
+
+# -- well-posedness of the law u = [K(h) + L(hdot)] x -----------------------------------
+
+def test_two_rules_with_mu_above_half_prove_the_law_well_posed(design_l, design_nol):
+    # mu_1 + mu_2 = 1.66 > 1: det of the loop matrix >= 2 mu - 1 on the estimate
+    assert design_l.well_posed is True
+    assert design_nol.well_posed is True  # no derivative gain: the loop matrix is I
+    ls = tsf.doa.level_set(EX.model, design_l, EX.xbar, resolution=61)
+    X1, X2 = np.meshgrid(ls.x1, ls.x2)
+    inside = np.column_stack([X1[ls.mask], X2[ls.mask]])
+    dets = [np.linalg.det(tsf.simulation.loop_matrix(EX.model, design_l, x))
+            for x in inside]
+    assert min(dets) >= 2 * 0.83 - 1
+
+
+def test_two_rules_with_small_mu_say_the_law_may_be_ill_posed():
+    d = tsf.design_local(EX.model, xbar=EX.xbar, zeta=EX.zeta, **dict(WITH_L, mu=0.3))
+    assert d.feasible and d.verdict == "feasible"  # the LMI certificate is unchanged
+    assert d.well_posed is None  # mu_1 + mu_2 = 0.6 <= 1 proves nothing
+    assert d.message == ""
+
+
+def test_well_posedness_rule_by_sizes():
+    from types import SimpleNamespace
+
+    T = [np.eye(2), 2 * np.eye(2)]
+    check = local._loop_well_posed
+    two, three_1, three_2 = (SimpleNamespace(r=r, m=m) for r, m in ((2, 2), (3, 1), (3, 2)))
+    assert check(two, np.array([0.6, 0.6]), "(1-mu)^2", {"T": T}, -1e-9, True) is True
+    assert check(two, np.array([0.5, 0.5]), "(1-mu)^2", {"T": T}, -1e-9, True) is None
+    # one input: det = 1 - sum z_v >= sum mu - (r - 1)
+    assert check(three_1, np.full(3, 0.7), "(1-mu)^2", {"T": T}, 0.0, True) is True
+    assert check(three_1, np.full(3, 0.6), "(1-mu)^2", {"T": T}, 0.0, True) is None
+    # three rules and two inputs: the diagonal bounds prove nothing
+    assert check(three_2, np.full(3, 0.99), "(1-mu)^2", {"T": T}, 0.0, True) is None
+    # the certificate's slack on X counts, and so does the x_corner variant
+    assert check(two, np.array([0.6, 0.6]), "(1-mu)^2", {"T": T}, 0.1, True) is None
+    assert check(two, np.array([0.6, 0.6]), "1-mu^2", {"T": T}, 0.0, True) is None
+    assert check(two, np.array([0.6, 0.6]), "(1-mu)^2", {"T": T}, 0.0, False) is None
+    assert check(two, None, "(1-mu)^2", {"T": T}, float("nan"), True) is True
+
+
+def test_three_rules_diagonal_bounds_do_not_make_the_loop_invertible():
+    # gradients whose rows add up to zero and gains with every z_v = 0 (so
+    # |1 - z_v| = 1 >= any mu_v), yet I - G B [L_1 x, L_2 x, L_3 x] is singular
+    G = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0]])
+    B, x = np.eye(2), np.array([1.0, 0.0])
+    L = [np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[1.0, 0.0], [0.0, 0.0]]),
+         np.zeros((2, 2))]
+    M = np.eye(3) - G @ B @ np.column_stack([Lw @ x for Lw in L])
+    np.testing.assert_allclose(np.diag(M), 1.0)
+    assert abs(np.linalg.det(M)) < 1e-12
+
 # -- bad input ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("xbar", [[2.0, 0.0], [2.0, -1.0], [-2.0, 1.0]])

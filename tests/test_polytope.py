@@ -199,3 +199,71 @@ def test_returned_array_is_the_callers_own():
     expected = first.copy()
     first[0, 0] = 99.0
     assert_array_equal(tsf.derivative_vertices(-1.0, 1.0, r=3), expected)
+
+
+# -- the corners of the box (the bound without the plane) -------------------------------------
+
+@pytest.mark.parametrize("r,seed", [(1, 30), (2, 31), (3, 32), (5, 33), (8, 34)])
+def test_box_vertices_are_the_corners(r, seed):
+    lower, upper = random_bounds(r, seed)
+    corners = tsf.polytope.box_vertices(lower, upper)
+    assert corners.shape == (2**r, r)
+    on_lower, on_upper = corners == lower, corners == upper
+    assert np.all(on_lower ^ on_upper)  # every coordinate at exactly one of its bounds
+    assert len(np.unique(on_upper, axis=0)) == 2**r  # every pattern once
+    assert_array_equal(np.lexsort(corners.T[::-1]), np.arange(2**r))  # lexicographic
+
+
+def test_box_vertices_hand_example_and_scalar_bounds():
+    assert_array_equal(tsf.polytope.box_vertices(-1.0, 1.0, r=2),
+                       [[-1, -1], [-1, 1], [1, -1], [1, 1]])
+    assert_array_equal(tsf.polytope.box_vertices(-0.5, [1.0, 2.0]),
+                       [[-0.5, -0.5], [-0.5, 2.0], [1.0, -0.5], [1.0, 2.0]])
+
+
+@pytest.mark.parametrize("r,seed", [(2, 40), (3, 41), (4, 42), (6, 43)])
+def test_box_contains_the_polytope(r, seed):
+    # every vertex of D_p is a convex combination of the corners: the LP
+    # find lambda >= 0, sum lambda = 1, corners' lambda = v has a solution
+    lower, upper = random_bounds(r, seed)
+    corners = tsf.polytope.box_vertices(lower, upper)
+    for v in tsf.derivative_vertices(lower, upper):
+        lp = linprog(np.zeros(len(corners)), A_eq=np.vstack([corners.T, np.ones(len(corners))]),
+                     b_eq=np.r_[v, 1.0], bounds=[(0, None)] * len(corners), method="highs")
+        assert lp.status == 0
+
+
+def test_box_corners_of_symmetric_bounds_are_off_the_plane_for_odd_r():
+    # for |v_i| <= 1 and odd r no corner adds up to zero; for even r, C(r, r/2) do, and
+    # these are exactly the vertices of D_p
+    for r in range(1, 9):
+        corners = tsf.polytope.box_vertices(-1.0, 1.0, r=r)
+        on_plane = corners[corners.sum(axis=1) == 0]
+        if r % 2:
+            assert len(on_plane) == 0
+        else:
+            assert_array_equal(on_plane, tsf.derivative_vertices(-1.0, 1.0, r=r))
+
+
+def test_box_vertices_with_a_fixed_coordinate_drop_duplicates():
+    corners = tsf.polytope.box_vertices([-1.0, 0.0, -2.0], [1.0, 0.0, 2.0])
+    assert corners.shape == (4, 3)
+    assert np.all(corners[:, 1] == 0.0) and not np.signbit(corners).any(axis=0)[1]
+
+
+@pytest.mark.parametrize("lower,upper,kw,match", [
+    (1.0, -1.0, {"r": 2}, "lower > upper"),
+    ([-1.0, np.nan], [1.0, 1.0], {}, "lower"),
+    (-1.0, 1.0, {}, "cannot be inferred"),
+    ([-1.0, -1.0], [1.0, 1.0, 1.0], {}, "different lengths"),
+])
+def test_box_vertices_reject_bad_bounds(lower, upper, kw, match):
+    with pytest.raises(ValueError, match=match):
+        tsf.polytope.box_vertices(lower, upper, **kw)
+
+
+def test_box_does_not_need_the_plane():
+    # an empty D_p (sum(lower) > 0) is an error for the polytope, not for the box
+    with pytest.raises(ValueError, match="empty"):
+        tsf.derivative_vertices([0.5, 0.5], [1.0, 1.0])
+    assert tsf.polytope.box_vertices([0.5, 0.5], [1.0, 1.0]).shape == (4, 2)

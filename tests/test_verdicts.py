@@ -28,3 +28,20 @@ def test_non_bool_is_rejected(bad):
         verdicts.verdict(bad)
     with pytest.raises(TypeError, match="difference"):
         verdicts.verdict(True, difference=bad)
+
+
+@pytest.mark.parametrize("holds,refuted,word", [
+    (False, True, "refuted"),
+    (True, True, "reproduced"),  # a claim that holds is never refuted
+    (False, False, "not reproduced"),
+])
+def test_refuted_is_a_measured_contradiction(holds, refuted, word):
+    assert verdicts.verdict(holds, refuted=refuted) == word
+    assert word in verdicts.VERDICTS
+
+
+def test_five_words():
+    assert verdicts.VERDICTS == ("reproduced", "reproduced with a difference",
+                                 "not reproduced", "refuted", "not checked")
+    with pytest.raises(TypeError, match="refuted"):
+        verdicts.verdict(False, refuted="yes")

@@ -69,7 +69,7 @@ from . import methods as _methods
 from ._deprecated import moved
 from .lmis import vertex_products
 from .models import TSModel, check_model
-from .polytope import derivative_vertices
+from .polytope import box_vertices, derivative_vertices
 from .results import MARGIN_TOL, Design
 
 __all__ = [
@@ -80,6 +80,10 @@ __all__ = [
     "design_quadratic",
     "problem_cache_info",
 ]
+
+
+# The sets of derivatives at whose vertices :func:`design_global` poses Theorem 2.
+_DERIVATIVE_SETS: tuple[str, ...] = ("polytope", "box")
 
 
 # names that lived here before (tsfuzzy._deprecated)
@@ -249,8 +253,8 @@ def design_flf_nullsum(model: TSModel, alpha: float, phi: ArrayLike, *,
 
 def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
                   lower: ArrayLike | None = None, upper: ArrayLike | None = None,
-                  derivative_gain: bool = True, solver: str | None = None,
-                  solver_options: dict | None = None,
+                  derivative_gain: bool = True, derivative_set: str = "polytope",
+                  solver: str | None = None, solver_options: dict | None = None,
                   margin_tol: float = MARGIN_TOL) -> Design:
     """The paper's Theorem 2: the new PDC law ``u = [K(h) + L(hdot)] x``.
 
@@ -272,6 +276,12 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
     derivative_gain : bool, optional
         ``False`` fixes every ``U_k = 0``: the traditional PDC with a fuzzy Lyapunov
         function, the paper's special case.
+    derivative_set : {"polytope", "box"}, optional
+        Where the conditions are posed in ``hdot``: at the ``p`` vertices of the exact
+        polytope ``D_p`` (the paper's Theorem 2, the default), or at the ``2^r`` corners
+        of the box ``lower <= hdot <= upper`` without the plane ``sum(hdot) = 0``
+        (:func:`tsfuzzy.polytope.box_vertices`; the bound of Jadbabaie, 1999). The box
+        contains ``D_p``, so a design feasible on the box is feasible on the polytope.
     solver : str, optional
         A cvxpy solver name (``cvxpy.installed_solvers()``, e.g. ``"SCS"``); Clarabel by
         default. Every solver's answer is certified by the same numpy rule.
@@ -288,18 +298,23 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
     Returns
     -------
     Design
-        ``method`` is ``"global"`` or ``"global-noL"``.
+        ``method`` is ``"global"`` or ``"global-noL"``; ``vertices`` (``(p, r)``, or
+        ``(2^r, r)`` on the box) are the points where the conditions were posed, and
+        those :func:`tsfuzzy.check_decrease` checks by default.
 
     Raises
     ------
     ValueError
-        Bad shapes or values, ``lower > upper``, or an empty polytope.
+        Bad shapes or values, ``lower > upper``, an empty polytope (for either
+        ``derivative_set``: the bounds must allow ``sum(hdot) = 0``), or a
+        ``derivative_set`` other than ``"polytope"`` and ``"box"``.
     TypeError
         If ``model`` is not a :class:`~tsfuzzy.models.TSModel`.
 
     Notes
     -----
-    The number of LMIs is ``r + p r (r + 1) / 2`` for ``p`` vertices.
+    The number of LMIs is ``r + p r (r + 1) / 2`` for ``p`` vertices (``p = 2^r`` on
+    the box).
 
     References
     ----------
@@ -312,10 +327,16 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
     >>> d = tsf.design_global(model, alpha=0.04, phi=1.0)
     >>> d.feasible, d.K.shape, d.L.shape
     (True, (2, 1, 2), (2, 1, 2))
+    >>> box = tsf.design_global(model, alpha=0.04, phi=1.0, derivative_set="box")
+    >>> box.vertices.shape, len(box.block_margins), len(d.block_margins)
+    ((4, 2), 14, 8)
     """
     start = time.perf_counter()
     model, alpha = _common(model, alpha, margin_tol)
     derivative_gain = _validation.boolean("derivative_gain", derivative_gain)
+    if not isinstance(derivative_set, str) or derivative_set not in _DERIVATIVE_SETS:
+        raise ValueError(f"derivative_set must be one of {_DERIVATIVE_SETS}, got "
+                         f"{derivative_set!r}")
     r = model.r
     if phi is not None:
         if lower is not None or upper is not None:
@@ -329,7 +350,9 @@ def design_global(model: TSModel, alpha: float, phi: ArrayLike | None = None, *,
                              "lower= and upper=")
         lo = _validation.bound_vector("lower", _validation.real_array("lower", lower), r)
         up = _validation.bound_vector("upper", _validation.real_array("upper", upper), r)
-    vertices = derivative_vertices(lo, up)
+    vertices = derivative_vertices(lo, up)  # also checks that D_p is not empty
+    if derivative_set == "box":
+        vertices = box_vertices(lo, up)
     data = _methods.model_data(model, alpha)
     # the vertex values are parameters too: only their zero pattern is structure, so a
     # sweep over phi (or lower/upper) re-solves one compiled problem

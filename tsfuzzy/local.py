@@ -14,7 +14,10 @@ decrease of ``V`` there. Theorem 3 adds, in the variables ``T_i = R'P_iR``, ``S_
   B_i sum_{w != v} v^l_w U_w), -mu_v^2 phi_v^2]]``, which bound ``|hdot_v|`` by ``phi_v``
   on ``Omega*(1)``;
 * ``X`` (eq-xiuq): ``[[-T_i, .], [zeta^v_q B_i U_v, -(1 - mu_v)^2]] <= 0``, which keeps
-  ``|1 - grad h_v B(h) L_v x| >= mu_v`` (the algebraic loop stays well posed);
+  ``|1 - grad h_v B(h) L_v x| >= mu_v``: the diagonal entries of the loop matrix
+  ``I_r - grad h B(h) [L_1 x, ..., L_r x]`` stay away from zero. That makes the whole
+  matrix invertible (the law well posed) for two rules or one input when
+  ``sum_v mu_v > r - 1``, not in general: ``LocalDesign.well_posed`` says which;
 * ``lyapQF`` (eq-lyapqf): ``-R - R' + T_i + H <= 0``, so that the ellipse
   ``{x'H^{-1}x <= 1}`` lies inside ``Omega*(1)``; ``log det H`` is maximised.
 
@@ -137,7 +140,9 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
         Bounds ``|hdot_v| <= phi_v`` (> 0), used symmetrically.
     mu : float or (r,) array_like or None
         Bounds ``|1 - grad h_v B(h) L_v x| >= mu_v``, in the open interval (0, 1).
-        Required with ``derivative_gain``; ignored (may be None) without it.
+        Required with ``derivative_gain``; ignored (may be None) without it. With two
+        rules, ``mu_1 + mu_2 > 1`` (e.g. ``mu_v > 1/2``) also makes the law well posed
+        (see ``well_posed`` in Returns).
     xbar : (n,) array_like
         The box ``|x_k| <= xbar_k`` (eq-hyper-rect), every entry > 0.
     zeta : list of r (s_v, n) array_like
@@ -170,7 +175,12 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     LocalDesign
         ``method`` is ``"local"`` or ``"local-noL"`` (followed by the variant in brackets
         when ``q_form`` or ``x_corner`` is not the default); ``K_j = S_j R^{-1}``,
-        ``L_k = U_k R^{-1}``, ``P_k = R^{-T} T_k R^{-1}``.
+        ``L_k = U_k R^{-1}``, ``P_k = R^{-T} T_k R^{-1}``. ``well_posed`` is True when
+        the certified numbers also prove the loop matrix
+        ``I_r - grad h B(h) [L_1 x, ..., L_r x]`` invertible on the estimate (no
+        derivative gain; or two rules or one input with ``sum_v mu_v > r - 1``), and
+        None when they do not (the law may then be ill-posed somewhere on the estimate;
+        ``verdict`` and ``feasible`` do not depend on it).
 
     Raises
     ------
@@ -208,6 +218,14 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
     (True, (2, 1, 2), (2, 1, 2), (2, 2))
     >>> bool(max(d.family_margins.values()) <= d.tol)
     True
+
+    With ``mu = 0.3`` the two-rule design is still feasible, but ``mu_1 + mu_2 <= 1``
+    no longer proves the law well posed:
+
+    >>> low = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.3, xbar=ex.xbar,
+    ...                        zeta=ex.zeta)
+    >>> low.feasible, low.well_posed, d.well_posed
+    (True, None, True)
     """
     start = time.perf_counter()
     derivative_gain = _validation.boolean("derivative_gain", derivative_gain)
@@ -240,6 +258,8 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
             feasible = False
             message = f"H is not positive definite (smallest eigenvalue {h_eigs.min():.3g})"
     family_margins = {f: out.family_margins.get(f, float("nan")) for f in FAMILIES}
+    well_posed = _loop_well_posed(model, mu, x_corner, out.values, family_margins["X"],
+                                  feasible)
     if (q_form, x_corner) != (Q_FORMS[0], X_CORNERS[0]):  # a variant, not Theorem 3
         method += f" [q_form={q_form}, x_corner={x_corner}]"
     return LocalDesign(method=method, feasible=feasible, K=out.K, L=out.L, P=out.P,
@@ -250,7 +270,40 @@ def design_local(model: TSModel, alpha: float, phi: ArrayLike, mu: ArrayLike | N
                        vertices=vertices, model=model, H=H, log_det_H=log_det_H,
                        family_margins=family_margins, phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                        eps=eps, tol=tol, verdict=FEASIBLE if feasible else UNDECIDED,
-                       options=out.options, path=out.path, fallback=out.fallback)
+                       options=out.options, path=out.path, fallback=out.fallback,
+                       well_posed=well_posed)
+
+
+def _loop_well_posed(model: TSModel, mu: np.ndarray | None, x_corner: str,
+                     values: dict, x_margin: float, feasible: bool) -> bool | None:
+    """True if the certified numbers prove the loop matrix invertible on the estimate.
+
+    The loop matrix is ``M(x) = I_r - G C`` with ``G = grad h(x)`` (r, n) and
+    ``C = B(h) [L_1 x, ..., L_r x]`` (n, r); its diagonal holds ``1 - z_v``,
+    ``z_v = grad h_v B(h) L_v x``. Without the derivative gain ``M = I_r``. With two
+    rules (``grad h_2 = -grad h_1``, since the grades add up to one) or one input
+    (``C`` is a column times a row), ``G C`` has rank at most one, so
+    ``det M = 1 - trace(G C) = 1 - sum_v z_v``. The X blocks, certified with largest
+    eigenvalue ``delta = max(x_margin, 0)``, give on ``{V <= 1}``
+    ``z_v^2 <= (c_v + delta) (1 + delta / tau)``, with ``c_v`` the X corner
+    (``(1 - mu_v)^2``) and ``tau`` the smallest eigenvalue of the ``T_i`` (by
+    Cauchy-Schwarz with ``y = R^{-1} x``, ``y'T(h)y = V`` and ``|y|^2 <= V / tau``).
+    So ``det M >= 1 - sum_v sqrt((c_v + delta) (1 + delta / tau)) > 0`` proves it:
+    with ``delta = 0`` this is ``sum_v mu_v > r - 1``. Otherwise None: not proved.
+    """
+    if not feasible:
+        return None
+    if mu is None:
+        return True
+    if model.r != 2 and model.m != 1:
+        return None
+    corner = (1 - mu) ** 2 if x_corner == X_CORNERS[0] else 1 - mu**2
+    delta = max(float(x_margin), 0.0)
+    tau = min(float(np.linalg.eigvalsh(T).min()) for T in values["T"])
+    if not tau > 0:
+        return None
+    bound = 1.0 - float(np.sum(np.sqrt((corner + delta) * (1.0 + delta / tau))))
+    return True if bound > 0 else None
 
 
 def _corner_scaling(model: TSModel, data: dict) -> dict[str, list[np.ndarray]]:

@@ -10,6 +10,10 @@ A vertex of this (r-1)-dimensional polytope has r-1 linearly independent active
 constraints besides the hyperplane, i.e. at least r-1 coordinates at one of their
 bounds; the remaining coordinate is fixed by the zero sum and must lie inside its own
 interval. :func:`derivative_vertices` enumerates exactly these points.
+
+:func:`box_vertices` gives the corners of the box alone (the plane left out), the
+``2^r`` points at which Jadbabaie (1999) posed the conditions: a superset of ``D_p``, so
+conditions posed there are more conservative.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from ._validation import bound_vector, integer, real_array
 
-__all__ = ["derivative_vertices", "symmetric_vertex_count"]
+__all__ = ["box_vertices", "derivative_vertices", "symmetric_vertex_count"]
 
 
 def _rule_count(lower: np.ndarray, upper: np.ndarray) -> int:
@@ -35,6 +39,24 @@ def _rule_count(lower: np.ndarray, upper: np.ndarray) -> int:
         raise ValueError("the number of rules r cannot be inferred when lower and upper are "
                          "both scalars; give r=")
     return sizes.pop()
+
+
+def _checked_bounds(lower: ArrayLike, upper: ArrayLike,
+                    r: int | None) -> tuple[np.ndarray, np.ndarray, int]:
+    """``lower`` and ``upper`` as float vectors of length ``r``, with ``lower <= upper``."""
+    lo = real_array("lower", lower)
+    up = real_array("upper", upper)
+    if r is None:
+        r = _rule_count(lo, up)
+    else:
+        r = integer("r", r, minimum=1)
+    lo = bound_vector("lower", lo, r)
+    up = bound_vector("upper", up, r)
+    if np.any(lo > up):
+        bad = np.flatnonzero(lo > up)
+        raise ValueError(f"lower > upper for rules {bad.tolist()}: lower={lo[bad]}, "
+                         f"upper={up[bad]}")
+    return lo, up, r
 
 
 def derivative_vertices(lower: ArrayLike, upper: ArrayLike, r: int | None = None) -> np.ndarray:
@@ -88,24 +110,60 @@ def derivative_vertices(lower: ArrayLike, upper: ArrayLike, r: int | None = None
            [ 1., -1.,  0.],
            [ 1.,  0., -1.]])
     """
-    lo = real_array("lower", lower)
-    up = real_array("upper", upper)
-    if r is None:
-        r = _rule_count(lo, up)
-    else:
-        r = integer("r", r, minimum=1)
-    lo = bound_vector("lower", lo, r)
-    up = bound_vector("upper", up, r)
-    if np.any(lo > up):
-        bad = np.flatnonzero(lo > up)
-        raise ValueError(f"lower > upper for rules {bad.tolist()}: lower={lo[bad]}, "
-                         f"upper={up[bad]}")
+    lo, up, r = _checked_bounds(lower, upper, r)
     if lo.sum() > 0 or up.sum() < 0:
         raise ValueError("the derivative polytope is empty: the bounds must allow "
                          f"sum(hdot) = 0, but sum(lower) = {lo.sum():.6g} and "
                          f"sum(upper) = {up.sum():.6g}")
     verts = _vertices(lo.tobytes(), up.tobytes(), r).copy()
     return verts
+
+
+def box_vertices(lower: ArrayLike, upper: ArrayLike, r: int | None = None) -> np.ndarray:
+    """Corners of the box ``B = {v : lower <= v <= upper}``, without the plane ``sum(v) = 0``.
+
+    The box of eq-rectangle alone is what Jadbabaie (1999) used: conditions affine in
+    ``hdot`` posed at its ``2^r`` corners hold on the whole box, hence on
+    ``D_p = B cap {sum(v) = 0}`` too, but they must also hold at derivative vectors that
+    do not add up to zero, which no membership functions produce. They are therefore
+    sufficient for, and at least as conservative as, the same conditions at the vertices
+    of :func:`derivative_vertices`.
+
+    Parameters
+    ----------
+    lower, upper : float or (r,) array_like
+        Bounds on each ``hdot_i``. Scalars broadcast to every rule.
+    r : int, optional
+        Number of rules; required only when ``lower`` and ``upper`` are both scalars.
+
+    Returns
+    -------
+    (2^r, r) ndarray
+        One corner per row, ``v_i`` in ``{lower_i, upper_i}``, sorted lexicographically.
+        A rule with ``lower_i == upper_i`` has one value, so with ``k`` such rules the
+        ``2^(r - k)`` distinct corners are returned.
+
+    Raises
+    ------
+    ValueError
+        If a bound is NaN or infinite or ``lower > upper`` somewhere. (An empty ``D_p``
+        is not an error here: the box does not know the plane.)
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> tsf.polytope.box_vertices(-1.0, 1.0, r=2)
+    array([[-1., -1.],
+           [-1.,  1.],
+           [ 1., -1.],
+           [ 1.,  1.]])
+    >>> tsf.polytope.box_vertices(-1.0, 1.0, r=5).shape
+    (32, 5)
+    """
+    lo, up, r = _checked_bounds(lower, upper, r)
+    bits = ((np.arange(2**r)[:, None] >> np.arange(r)[::-1]) & 1).astype(bool)
+    corners = np.where(bits, up, lo)
+    return np.unique(corners, axis=0) + 0.0  # sorted, no duplicates, no negative zeros
 
 
 @functools.lru_cache(maxsize=256)

@@ -387,6 +387,19 @@ class LocalDesign(Design):
         The margin with which eq-theo-suff was posed (``<= -eps I``, ``T_i >= eps I``).
     tol : float
         The tolerance on the non-strict families in the certificate.
+    well_posed : bool or None
+        Whether the certified conditions also prove that the law
+        ``u = [K(h) + L(hdot)] x`` is well posed on the estimate, that is, that the loop
+        matrix ``I_r - grad h B(h) [L_1 x, ..., L_r x]`` is invertible on the component of
+        ``Omega*(1)`` around the origin (a hypothesis of Theorem 3 in chapter 5). True
+        without the derivative gain (the matrix is ``I_r``) and, for two rules or one
+        input, when ``sum_v mu_v > r - 1`` (its determinant is then
+        ``1 - sum_v z_v >= sum_v mu_v - (r - 1)``; e.g. ``mu_v > 1/2`` for two rules).
+        None when the conditions do not prove it (two rules or one input with
+        ``sum_v mu_v <= r - 1``, three or more rules with several inputs, or a design that
+        is not feasible): the law may then be ill-posed somewhere on the estimate;
+        :func:`tsfuzzy.certificates.audit` counts the points where it is. Never False:
+        the LMIs alone cannot show an ill-posed loop.
 
     Examples
     --------
@@ -394,6 +407,8 @@ class LocalDesign(Design):
     >>> import tsfuzzy as tsf
     >>> ex = tsf.examples.doa_example()
     >>> d = tsf.design_local(ex.model, 0.006, 28.5, 0.83, ex.xbar, ex.zeta)
+    >>> d.well_posed  # two rules, mu_1 + mu_2 = 1.66 > 1
+    True
     >>> isinstance(d, tsf.Design), d.method
     (True, 'local')
     >>> d.phi, d.mu, sorted(d.family_margins)
@@ -411,6 +426,7 @@ class LocalDesign(Design):
     zeta: list = None
     eps: float = EPS
     tol: float = FAMILY_TOL
+    well_posed: bool | None = None
 
     def __repr__(self) -> str:
         return (f"LocalDesign(method={self.method!r}, verdict={self.verdict!r}, "

@@ -8,9 +8,12 @@ r x r linear system
     (I_r - G C) hdot = G (A(h) + B(h) K(h)) x,
 
 solved exactly at every evaluation by :func:`solve_hdot`. Where ``I_r - G C`` is
-singular or ill-conditioned the law is not defined; the paper's condition
-``|1 - grad h_v B(h) L_v x| >= mu_v`` (eq-xiuq) is what keeps it well posed on
-``Omega*(1)``. :func:`simulate` integrates the loop with ``scipy.integrate.solve_ivp``
+singular or ill-conditioned the law is not defined. The paper's condition
+``|1 - grad h_v B(h) L_v x| >= mu_v`` (eq-xiuq) bounds only the diagonal of ``I_r - G C``:
+with two rules, or one input, ``G C`` has rank one and the determinant is at least
+``sum(mu) - (r - 1)``, so ``mu_1 + mu_2 > 1`` keeps two rules well posed on
+``Omega*(1)``; for more rules and inputs it is a hypothesis of its own
+(``LocalDesign.well_posed``, chapter 5). :func:`simulate` integrates the loop with ``scipy.integrate.solve_ivp``
 and stops at an event when the state leaves the box of eq-hyper-rect.
 """
 
