@@ -1,6 +1,5 @@
-# Table of contents (Jupyter Book 1, sphinx-external-toc).
-# The chapters of the part "The paper, step by step" (notebooks in chapters/)
-# will be added here once they exist.
+# Table of contents (Jupyter Book 1, sphinx-external-toc): the landing page, the
+# chapters (notebooks in chapters/) in reading order, then the pages of book/.
 format: jb-book
 root: book/intro
 parts:
