@@ -1,35 +1,66 @@
-"""The GitHub Actions workflow runs exactly what CI runs everywhere: ``.ci/run``."""
+"""The GitHub Actions workflow runs exactly what CI runs everywhere, ``.ci/run``, and on
+pushes to main publishes the book that run built (GitHub Pages)."""
 
 from __future__ import annotations
 
 import os
+import re
+import tomllib
 from pathlib import Path
 
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKFLOW = ROOT / ".github" / "workflows" / "ci.yml"
+MAIN_PUSH = "github.event_name == 'push' && github.ref == 'refs/heads/main'"
 
 
 def _workflow() -> dict:
     return yaml.safe_load(WORKFLOW.read_text())
 
 
-def test_one_job_on_ubuntu_with_python_3_11():
-    jobs = _workflow()["jobs"]
-    assert len(jobs) == 1, f"one job expected, found {list(jobs)}"
-    (job,) = jobs.values()
+def _uses(step: dict) -> str:
+    return step.get("uses", "").split("@")[0]
+
+
+def test_the_test_job_runs_on_ubuntu_with_python_3_11():
+    job = _workflow()["jobs"]["ci"]
     assert str(job["runs-on"]).startswith("ubuntu"), job["runs-on"]
     container = job["container"]
     image = container["image"] if isinstance(container, dict) else container
     assert image.startswith("python:3.11"), image
 
 
-def test_it_checks_out_and_runs_ci_run():
-    (job,) = _workflow()["jobs"].values()
-    steps = job["steps"]
-    assert [s.get("uses", "").split("@")[0] for s in steps[:-1]] == ["actions/checkout"]
-    assert steps[-1]["run"].strip() == ".ci/run"
+def test_it_checks_out_caches_pip_and_runs_ci_run():
+    steps = _workflow()["jobs"]["ci"]["steps"]
+    assert [_uses(s) for s in steps[:2]] == ["actions/checkout", "actions/cache"]
+    assert steps[1]["with"]["path"] == "~/.cache/pip"
+    assert "requirements.txt" in steps[1]["with"]["key"]
+    runs = [s["run"].strip() for s in steps if "run" in s]
+    assert runs == [".ci/run"], runs
+
+
+def test_the_book_is_uploaded_after_ci_run_on_main_only():
+    steps = _workflow()["jobs"]["ci"]["steps"]
+    upload = [k for k, s in enumerate(steps) if _uses(s) == "actions/upload-pages-artifact"]
+    run = [k for k, s in enumerate(steps) if s.get("run", "").strip() == ".ci/run"]
+    assert len(upload) == 1 and upload[0] > run[0]
+    step = steps[upload[0]]
+    assert step["with"]["path"] == "_build/html"
+    assert step["if"] == MAIN_PUSH
+
+
+def test_the_deploy_job_needs_the_test_job_and_runs_on_main_only():
+    jobs = _workflow()["jobs"]
+    assert set(jobs) == {"ci", "deploy"}
+    deploy = jobs["deploy"]
+    assert deploy["needs"] == "ci"
+    assert deploy["if"] == MAIN_PUSH
+    assert deploy["permissions"] == {"pages": "write", "id-token": "write"}
+    assert deploy["environment"]["name"] == "github-pages"
+    assert [_uses(s) for s in deploy["steps"]] == ["actions/deploy-pages"]
+    # the rest of the workflow only reads the repository
+    assert _workflow()["permissions"] == {"contents": "read"}
 
 
 def test_it_runs_on_push_and_pull_request():
@@ -44,3 +75,19 @@ def test_ci_run_is_executable_and_calls_the_three_targets():
     commands = [line.strip() for line in script.read_text().splitlines()
                 if line.strip().startswith("make ")]
     assert commands == ["make test", "make book", "make browser-test"], commands
+
+
+def test_the_readme_commands_name_what_exists():
+    # the README's commands that can be checked offline: make targets of the Makefile,
+    # and the extra it installs from this checkout (never a package index's "tsfuzzy")
+    readme = (ROOT / "README.md").read_text()
+    targets = set(re.findall(r"^([a-z][\w-]*):", (ROOT / "Makefile").read_text(), re.MULTILINE))
+    used = set(re.findall(r"`make ([a-z][\w-]*)`", readme))
+    used |= set(re.findall(r"^make ([a-z][\w-]*)", readme, re.MULTILINE))  # code blocks
+    assert {"book", "test"} <= used <= targets, used - targets
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"]
+    for extra in re.findall(r'pip install -e "\.\[(\w+)\]"', readme):
+        assert extra in extras, extra
+    assert re.search(r'pip install -e "\.\[distributed\]"', readme)
+    assert not re.search(r'pip install "tsfuzzy\[', readme)
