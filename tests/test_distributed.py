@@ -11,9 +11,13 @@ A :class:`~distributed.LocalCluster` with two worker processes (one thread each,
   and the standard library's pickle would not) and :func:`tsfuzzy.search.best_alpha` give
   the serial answers.
 
+* a cluster that speaks TLS only (``distributed.Security.temporary()``: certificates
+  generated for this run) runs a sweep for a client holding them, the secure set-up
+  that the book's page "Sweeps on a cluster" recommends.
+
 The module is skipped only when ``distributed`` is not installed (it is an optional extra,
-``pip install tsfuzzy[distributed]``). The cluster is shut down when the module's tests
-end, also when one of them fails.
+``pip install -e ".[distributed]"`` in this checkout). The cluster is shut down when the
+module's tests end, also when one of them fails.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from tsfuzzy import regions, search
 
 distributed = pytest.importorskip(
     "distributed",
-    reason="dask.distributed is not installed (the optional extra tsfuzzy[distributed])")
+    reason="dask.distributed is not installed (the optional extra distributed of this checkout)")
 
 FAMILY = tsf.examples.stabilization_example
 A, B = [0.0, 5.0, 10.0], [1.0, 1.3, 1.6]
@@ -95,3 +99,21 @@ def test_best_alpha_on_the_cluster_is_the_serial_search(client):
     np.testing.assert_array_equal(dist.b_max, serial.b_max)
     assert (dist.alpha, dist.best_b_max) == (serial.alpha, serial.best_b_max)
     assert dist.certified and serial.certified
+
+
+def test_a_tls_cluster_runs_a_sweep_for_a_client_with_its_certificates():
+    # TLS with certificates generated for the cluster: only a client holding them is
+    # let in (a plain TCP scheduler runs whatever pickled code any client sends)
+    sec = distributed.Security.temporary()
+    assert sec.require_encryption
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0", host="127.0.0.1",
+                                  protocol="tls", security=sec) as cluster, \
+            distributed.Client(cluster, security=sec) as c:
+        assert cluster.scheduler_address.startswith("tls://")
+        c.wait_for_workers(1, timeout=60)
+        kw = {"methods": ("quadratic", "global"), "certify": False}
+        grid = regions.feasibility_grid(FAMILY, A, B, executor=c.get_executor(), **kw)
+        serial = regions.feasibility_grid(FAMILY, A, B, **kw)
+        for m in kw["methods"]:
+            np.testing.assert_array_equal(grid.verdict[m], serial.verdict[m])

@@ -15,8 +15,9 @@ split into one task per (method, ``a``) and mapped over it. With a
 :class:`~concurrent.futures.ProcessPoolExecutor` the family must be picklable (a
 module-level function, not a lambda). Past one machine, the executor of a Dask cluster,
 ``dask.distributed.Client(address).get_executor()``, works the same way (the optional
-extra ``tsfuzzy[distributed]``); Dask pickles tasks with cloudpickle, so a lambda works
-there, and each worker process compiles each problem structure once.
+extra ``distributed``, ``pip install -e ".[distributed]"``; connect over TLS, see the
+book's page "Sweeps on a cluster"); Dask pickles tasks with cloudpickle, so a lambda
+works there, and each worker process compiles each problem structure once.
 
 ``solver=`` (and ``solver_options=``) run every design with another cvxpy solver (SCS
 for chapter 7's second opinion); the same two numpy certificates decide every verdict.
