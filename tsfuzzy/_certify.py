@@ -145,7 +145,8 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
     are evaluated from them (:meth:`Coefficients.top_eigenvalues`), the same numbers up
     to rounding and faster in a sweep; otherwise the block functions are evaluated.
     """
-    if coefficients is not None and len(method.strict) == 1 and not method.local:
+    if (coefficients is not None and len(method.strict) == 1
+            and bool(np.all(coefficients.strict))):  # one family, every block strict
         top = coefficients.top_eigenvalues(
             decision_vector(values, method.variables(r, n, m)))
         blocks = {lab: float(v) for lab, v in zip(coefficients.labels, top, strict=True)}

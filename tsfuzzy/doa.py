@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy import ndimage
+from scipy.optimize import brentq
 
 from . import _validation
 from ._deprecated import moved
@@ -417,8 +418,6 @@ def ray_exit(model: TSModel | None, P: Any, directions: ArrayLike, level: float 
     >>> np.round(tsf.doa.lyapunov_values(ex.model, P, s[:, None] * rays), 10)
     array([1., 1., 1.])
     """
-    from scipy.optimize import brentq
-
     if model is not None:
         model = check_model(model)
     fuzzy = hasattr(P, "P") and hasattr(P, "K")

@@ -185,8 +185,7 @@ def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
     coef = raw.coefficients
     if coef is None and prob is not None and form.objective == "bounded" \
             and form.congruence is None:  # a sweep's map serves both checks
-        coef = prob.coefficients(form.data, evaluate=False)
-    raw.coefficients = coef
+        coef = prob.coefficients(form.data)
     if raw.values is not None:
         out.block_margins, out.family_margins = family_margins(method, raw.values,
                                                                form.data, r, n, m, coef)
@@ -202,21 +201,23 @@ def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
         if ok:
             out.verdict = FEASIBLE
     if not out.feasible and farkas_check and form.objective == "bounded":
-        _infeasibility(out, form, raw, prob)
+        _infeasibility(out, form, raw.duals, coef)
     return out
 
 
-def _infeasibility(out: Outcome, form: Formulation, raw: RawSolution,
-                   prob: Compiled | None) -> None:
-    """Run the Farkas check on the multipliers and set the verdict and message."""
+def _infeasibility(out: Outcome, form: Formulation, duals: object,
+                   coef: Coefficients | None) -> None:
+    """Run the Farkas check on the multipliers and set the verdict and message.
+
+    ``coef`` are the blocks' coefficients when the direct assembly or a sweep's
+    coefficient map already gave them; otherwise they are evaluated here.
+    """
     if form.congruence is not None:  # pragma: no cover - the bounded forms have none
         out.infeasibility = FarkasCertificate(False, "the blocks are posed scaled")
     else:
-        coef = raw.coefficients
-        if coef is None and raw.duals is not None:
-            coef = prob.coefficients(form.data) if prob is not None else \
-                Coefficients.of_method(form.method, form.data, form.r, form.n, form.m)
-        out.infeasibility = farkas(coef, raw.duals)
+        if coef is None and duals is not None:
+            coef = Coefficients.of_method(form.method, form.data, form.r, form.n, form.m)
+        out.infeasibility = farkas(coef, duals)
     cert = out.infeasibility
     if cert.certified:
         out.verdict = INFEASIBLE

@@ -108,15 +108,14 @@ class Compiled:
         """The ``cvxpy.Problem`` (compiled when first needed)."""
         return self.cvxpy.problem
 
-    def coefficients(self, data: dict, evaluate: bool = True) -> Coefficients | None:
-        """The blocks' coefficients at ``data`` for the numpy checks (None if
-        ``evaluate`` is False and the map does not serve ``data``).
+    def coefficients(self, data: dict) -> Coefficients | None:
+        """The blocks' coefficients at ``data`` from the coefficient map, or None.
 
-        Evaluated with numpy (``tsfuzzy._certify``); from the :data:`COEF_MAP_AFTER`-th
-        request on, a small parametric problem builds a
-        :class:`~tsfuzzy._certify.CoefficientMap` (the coefficients as an affine
-        function of the parameter data) and serves every data with the same constants
-        from it.
+        From the :data:`COEF_MAP_AFTER`-th request on, a small parametric problem builds
+        a :class:`~tsfuzzy._certify.CoefficientMap` (the coefficients as an affine
+        function of the parameter data, numpy only) and serves every data with the same
+        constants from it; before that, or for other data, the answer is None and the
+        numpy checks evaluate the blocks themselves.
         """
         f = self.form
         with self._coef_lock:
@@ -131,7 +130,7 @@ class Compiled:
                     self._coef_map_failed = True
         if cmap is not None and cmap.matches(data):
             return cmap(data, check=False)
-        return Coefficients.of_method(f.method, data, f.r, f.n, f.m) if evaluate else None
+        return None
 
     def choose_path(self, options: SolveOptions) -> tuple[str, str]:
         """``(path, fallback)``: the path ``options`` lead to for this problem, and why
@@ -182,7 +181,7 @@ class Compiled:
                         fallback = f"{fallback}; {note}" if fallback else note
                     status, time_, value, duals = self.cvxpy.solve(
                         values_in, options.solver, options.solver_settings("cvxpy"))
-                    return self._read(status, time_, value is not None,
+                    return self._read(status, time_, True if value else None,
                                       (lambda k, _: value(k)) if value else None, duals,
                                       None, "cvxpy", fallback)
             except Exception as exc:  # noqa: BLE001 - no solver exception reaches a caller
@@ -207,7 +206,7 @@ class Compiled:
             return RawSolution(status, solve_time, objective, values, message, duals,
                                coef, path, fallback)
 
-        if x is None or x is False:
+        if x is None:
             return raw(float("nan"), None, f"the solver returned no point (status {status})")
         values: dict[str, Any] = {}
         for k, spec in enumerate(self.specs):
