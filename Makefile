@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 NBVAL_SANITIZE_CFG := tests/nbval_sanitize.cfg
 NBVAL_SANITIZE := $(if $(wildcard $(NBVAL_SANITIZE_CFG)),--nbval-sanitize-with $(NBVAL_SANITIZE_CFG))
 
-.PHONY: venv test book lab browser-test format benchmarks clean
+.PHONY: venv test book lab browser-test format benchmarks study clean
 
 venv: $(STAMP)
 
@@ -18,9 +18,13 @@ $(STAMP): requirements.txt pyproject.toml
 	$(VPY) -m pip install -r requirements.txt
 	touch $@
 
+# The tests run on TEST_WORKERS processes (pytest-xdist; "auto": one per core). Each
+# file, so each notebook with its kernel, stays on one worker (--dist loadfile), and its
+# cells run in order. TEST_WORKERS=0 runs them serially in one process.
+TEST_WORKERS ?= auto
 test: venv
 	$(VPY) -m pytest tests chapters book --ignore=tests/browser --nbval --nbval-current-env \
-		-p no:cacheprovider $(NBVAL_SANITIZE)
+		-p no:cacheprovider $(NBVAL_SANITIZE) -n $(TEST_WORKERS) --dist loadfile
 
 book: venv
 	rm -rf _build/html _build/.doctrees
@@ -48,6 +52,11 @@ format: venv
 # Every benchmark, recorded in benchmarks/results.json from a clean checkout of HEAD.
 benchmarks: venv
 	$(VPY) benchmarks/run_all.py
+
+# The random-model study of chapter 9 (studies/run_study.py): a clean clone of HEAD, on
+# a two-worker Dask LocalCluster; resumes an interrupted run at the same commit.
+study: venv
+	$(VPY) studies/run_study.py $(STUDY_ARGS)
 
 # The built book in headless Chromium (Debian's chromium; run `make book` first), and
 # a reader's run of chapter 1 in JupyterLab (`make lab`, tests/browser/test_jupyterlab.py).

@@ -9,6 +9,8 @@
   them (``membership=``, ``gradient=``).
 * :func:`random_spd` -- random symmetric positive definite matrices, for the chapters'
   numerical checks of the proofs (chapters 2 and 3).
+* :func:`random_model` -- the seeded random TS models of the study of chapter 9 (beyond
+  the paper: how often the derivative term of the control law helps).
 """
 
 from __future__ import annotations
@@ -19,6 +21,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import integer, positive_scalar, real_array
+
+#: The range of the two spreads of :func:`random_model` (log-uniform between them).
+SPREAD_RANGE: tuple[float, float] = (0.1, 3.0)
 from .models import TSModel
 
 __all__ = [
@@ -26,7 +31,9 @@ __all__ = [
     "doa_example",
     "doa_gradients",
     "doa_memberships",
+    "random_model",
     "random_spd",
+    "random_spreads",
     "stabilization_example",
 ]
 
@@ -269,3 +276,114 @@ def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> 
     shift = float(n) if shift is None else positive_scalar("shift", shift)
     G = rng.normal(size=(n, n))
     return G @ G.T + shift * np.eye(n)
+
+
+def random_model(seed: int, r: int, n: int, m: int, *, spread_a: float | None = None,
+                 spread_b: float | None = None) -> TSModel:
+    """A seeded random TS model: ``r`` local pairs scattered around a common random pair.
+
+    ``A_i = A0 + spread_a E_i / sqrt(n)`` and ``B_i = B0 + spread_b F_i / sqrt(m)``, where
+    ``A0 sqrt(n)``, ``B0 sqrt(m)``, ``E_i`` and ``F_i`` have independent standard normal
+    entries: the common pair has a state matrix of spectral radius about 1 (one time
+    unit) and an input matrix of unit column norm, and the spreads set how far the rules
+    are from it. Unless given, the spreads are drawn log-uniform in
+    :data:`SPREAD_RANGE`, each model its own: with a small spread, one quadratic
+    Lyapunov function serves every rule, with a large one the convex combination
+    ``B(h)`` of the input matrices can lose rank and no law stabilizes the model, and in
+    between the conditions differ. The mixture makes the study informative at every
+    size (the share of models the quadratic PDC conditions certify, by size, is in the
+    study's record); fixing the spreads gives one slice of it.
+
+    The numbers come from ``numpy.random.default_rng([seed, r, n, m])``, so that
+    ``(seed, r, n, m)`` rebuilds a model, and models of different sizes with the same
+    seed are unrelated. The draws are, in order: the two spreads (always drawn, so the
+    matrices do not depend on whether spreads are given), ``A0``, ``B0``, then ``E_i``
+    and ``F_i`` rule by rule.
+
+    What this does not represent: TS models of real plants, whose rules share most
+    entries (only the nonlinear terms change from rule to rule, as in the paper's
+    examples), whose entries have physical scales, and whose rules come from sector
+    nonlinearities over a few premise variables. Unstructured normal perturbations are
+    a neutral stand-in, not a sample of such models.
+
+    Parameters
+    ----------
+    seed : int
+        A non-negative integer.
+    r, n, m : int
+        Rules (>= 2), states and inputs (>= 1).
+    spread_a, spread_b : float, optional
+        The spreads (> 0); drawn from the seed when not given.
+
+    Returns
+    -------
+    TSModel
+        ``A`` of shape ``(r, n, n)``, ``B`` of shape ``(r, n, m)``; no membership
+        functions (the global conditions need only bounds on their derivatives).
+
+    Raises
+    ------
+    ValueError
+        If a size or the seed is not an integer in range, or a spread is not positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> model = tsf.examples.random_model(7, r=3, n=2, m=1)
+    >>> model
+    TSModel(r=3, n=2, m=1, membership=no, gradient=no)
+    >>> again = tsf.examples.random_model(7, 3, 2, 1)
+    >>> bool(np.array_equal(model.A, again.A) and np.array_equal(model.B, again.B))
+    True
+    >>> tsf.examples.random_model(7, 3, 2, 1, spread_a=0.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: spread_a must be a finite number > 0, got 0.0
+    """
+    rng = np.random.default_rng(_key(seed, r, n, m))
+    drawn = _spreads(rng)
+    sa = float(drawn[0]) if spread_a is None else positive_scalar("spread_a", spread_a)
+    sb = float(drawn[1]) if spread_b is None else positive_scalar("spread_b", spread_b)
+    _, r, n, m = _key(seed, r, n, m)
+    A0 = rng.normal(size=(n, n)) / np.sqrt(n)
+    B0 = rng.normal(size=(n, m)) / np.sqrt(m)
+    A, B = [], []
+    for _ in range(r):
+        A.append(A0 + sa * rng.normal(size=(n, n)) / np.sqrt(n))
+        B.append(B0 + sb * rng.normal(size=(n, m)) / np.sqrt(m))
+    return TSModel(A, B)
+
+
+def random_spreads(seed: int, r: int, n: int, m: int) -> tuple[float, float]:
+    """The spreads ``(spread_a, spread_b)`` that :func:`random_model` draws for a model.
+
+    Parameters
+    ----------
+    seed, r, n, m : int
+        As in :func:`random_model`.
+
+    Returns
+    -------
+    (float, float)
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> sa, sb = tsf.examples.random_spreads(7, 3, 2, 1)
+    >>> bool(tsf.examples.SPREAD_RANGE[0] <= min(sa, sb) <= tsf.examples.SPREAD_RANGE[1])
+    True
+    """
+    drawn = _spreads(np.random.default_rng(_key(seed, r, n, m)))
+    return float(drawn[0]), float(drawn[1])
+
+
+def _key(seed: int, r: int, n: int, m: int) -> list[int]:
+    """The checked seed and sizes of a random model, as its generator's seed."""
+    return [integer("seed", seed, minimum=0), integer("r", r, minimum=2),
+            integer("n", n, minimum=1), integer("m", m, minimum=1)]
+
+
+def _spreads(rng: np.random.Generator) -> np.ndarray:
+    lo, hi = np.log10(SPREAD_RANGE)
+    return 10.0 ** rng.uniform(lo, hi, size=2)

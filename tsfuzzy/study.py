@@ -1,0 +1,763 @@
+"""The random-model study (beyond the paper): how often the derivative term helps.
+
+The paper's general claim is that the new law "is less conservative than previous
+approaches" (abstract, section 1). This module measures it over many seeded random TS
+models (:func:`tsfuzzy.examples.random_model`): for every model, the four global
+methods of :data:`tsfuzzy.methods.REGION_METHODS` (quadratic PDC, the null-sum bound,
+Theorem 2 without and with ``L``) on a small grid of ``alpha`` and ``phi``, and the
+largest certified ``phi`` of each fuzzy-Lyapunov method at one ``alpha``
+(:func:`tsfuzzy.search.largest_phi`). Every verdict is the design's certified one
+(``feasible``: the blocks re-evaluated by numpy; ``infeasible``: a Farkas certificate;
+otherwise ``undecided``), and every feasible grid design is checked along the closed
+loop with :func:`tsfuzzy.check_decrease`.
+
+* :class:`StudyConfig` -- what is run; checked when it is made, before any worker
+  starts.
+* :func:`model_rows` -- every row of one model (the unit of work of a worker).
+* :func:`run_study` -- every model, through any :class:`concurrent.futures.Executor`
+  (by default a Dask ``LocalCluster``), with a progress bar, appending each finished
+  model's rows to a CSV file and resuming from it.
+* :func:`read_rows`, :func:`write_rows` -- the tidy table (:data:`COLUMNS`).
+* :func:`summarize` -- the shares, counts and distributions the chapter shows.
+
+The study runs as ``make study`` (``studies/run_study.py``); chapter 9 re-runs a slice.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import io
+import math
+import os
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import designs, examples, methods
+from ._validation import integer, positive_scalar
+from .certificates import check_decrease
+from .search import largest_phi
+
+__all__ = [
+    "COLUMNS",
+    "FLF_METHODS",
+    "StudyConfig",
+    "StudyRun",
+    "model_rows",
+    "phi_gains",
+    "read_rows",
+    "run_study",
+    "summarize",
+    "write_rows",
+]
+
+#: The fuzzy-Lyapunov methods, whose largest ``phi`` is searched.
+FLF_METHODS: tuple[str, ...] = ("nullsum", "global-noL", "global")
+
+#: The columns of the study's table, in order, with their types. ``kind`` is ``"grid"``
+#: (one design at ``alpha``, ``phi``; both empty for the quadratic PDC, which has
+#: neither) or ``"phi_max"`` (the search of the largest certified ``phi`` at ``alpha``:
+#: ``phi`` is that bound, empty when the lower end of the bracket is not certified
+#: feasible, and ``phi_hi`` the smallest certified infeasible bound above it). ``margin``
+#: is the largest eigenvalue of the blocks at the returned point (negative when
+#: feasible), ``farkas_min_eig`` the certificate's smallest eigenvalue (positive when it
+#: proves infeasibility; empty without one). ``closed_loop`` is ``"ok"`` or ``"failed"``
+#: for feasible designs (:func:`tsfuzzy.check_decrease`), empty otherwise.
+COLUMNS: dict[str, type] = {
+    "seed": int, "r": int, "n": int, "m": int, "spread_a": float, "spread_b": float,
+    "method": str, "kind": str, "alpha": float, "phi": float, "verdict": str,
+    "margin": float, "farkas_min_eig": float, "closed_loop": str, "phi_hi": float,
+    "search_status": str, "n_designs": int, "n_undecided": int, "solve_time": float,
+    "wall_time": float,
+}
+
+VERDICTS = ("feasible", "infeasible", "undecided")
+
+
+def _positive_tuple(name: str, values: Any) -> tuple[float, ...]:
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise TypeError(f"{name} must be a sequence of positive numbers, got {values!r}")
+    out = tuple(positive_scalar(f"{name}[{i}]", v) for i, v in enumerate(values))
+    if not out:
+        raise ValueError(f"{name} must not be empty")
+    return out
+
+
+def _sizes(name: str, values: Any, minimum: int) -> tuple[int, ...]:
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise TypeError(f"{name} must be a sequence of integers, got {values!r}")
+    out = tuple(integer(f"{name}[{i}]", v, minimum=minimum) for i, v in enumerate(values))
+    if not out:
+        raise ValueError(f"{name} must not be empty")
+    return out
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What the study runs; every field is checked when the configuration is made.
+
+    Parameters
+    ----------
+    rules, states, inputs : sequence of int
+        The sizes ``r`` (>= 2), ``n`` and ``m`` (>= 1); every combination is studied.
+    models_per_size : int
+        Models of each ``(r, n, m)``, seeds ``first_seed, first_seed + 1, ...``.
+    methods : sequence of str
+        Keys of :data:`tsfuzzy.methods.REGION_METHODS`.
+    alphas, phis : sequence of float
+        The grid (> 0) of the fuzzy-Lyapunov designs.
+    search_alpha : float
+        The ``alpha`` of the searches of the largest ``phi``.
+    search_bracket : (float, float)
+        Their bracket ``0 < low < high``.
+    search_rtol : float
+        Their relative resolution (> 0).
+    first_seed : int
+    closed_loop_samples : int
+        Samples of ``h`` of :func:`tsfuzzy.check_decrease` for feasible grid designs.
+
+    Raises
+    ------
+    ValueError
+        An unknown method, an empty or out-of-range size list, a non-positive ``alpha``
+        or ``phi``, a bad bracket.
+    TypeError
+        A list that is not a sequence.
+
+    Examples
+    --------
+    >>> from tsfuzzy.study import StudyConfig
+    >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=3)
+    >>> cfg.n_models, len(cfg.tasks()), cfg.rows_per_model
+    (3, 3, 22)
+    >>> StudyConfig(methods=("global", "cubic"))
+    Traceback (most recent call last):
+        ...
+    ValueError: unknown method 'cubic'; choose from ('quadratic', 'nullsum', 'global-noL', 'global')
+    >>> StudyConfig(alphas=(0.1, -1.0))
+    Traceback (most recent call last):
+        ...
+    ValueError: alphas[1] must be a finite number > 0, got -1.0
+    """
+
+    rules: Sequence[int] = (2, 3, 4)
+    states: Sequence[int] = (2, 3, 4)
+    inputs: Sequence[int] = (1, 2)
+    models_per_size: int = 112
+    methods: Sequence[str] = methods.REGION_METHODS
+    alphas: Sequence[float] = (0.1, 1.0)
+    phis: Sequence[float] = (0.1, 1.0, 10.0)
+    search_alpha: float = 0.1
+    search_bracket: tuple[float, float] = (0.01, 100.0)
+    search_rtol: float = 0.1
+    first_seed: int = 0
+    closed_loop_samples: int = 50
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "rules", _sizes("rules", self.rules, 2))
+        put(self, "states", _sizes("states", self.states, 1))
+        put(self, "inputs", _sizes("inputs", self.inputs, 1))
+        put(self, "models_per_size", integer("models_per_size", self.models_per_size, 1))
+        if isinstance(self.methods, str) or not isinstance(self.methods, Iterable):
+            raise TypeError(f"methods must be a sequence of method names, got "
+                            f"{self.methods!r}")
+        names = tuple(self.methods)
+        if not names:
+            raise ValueError("methods must not be empty")
+        for name in names:
+            methods.get(name, methods.REGION_METHODS)
+        put(self, "methods", names)
+        put(self, "alphas", _positive_tuple("alphas", self.alphas))
+        put(self, "phis", _positive_tuple("phis", self.phis))
+        put(self, "search_alpha", positive_scalar("search_alpha", self.search_alpha))
+        br = _positive_tuple("search_bracket", self.search_bracket)
+        if len(br) != 2 or not br[0] < br[1]:
+            raise ValueError(f"search_bracket must be (low, high) with 0 < low < high, "
+                             f"got {self.search_bracket!r}")
+        put(self, "search_bracket", br)
+        put(self, "search_rtol", positive_scalar("search_rtol", self.search_rtol))
+        put(self, "first_seed", integer("first_seed", self.first_seed, 0))
+        put(self, "closed_loop_samples",
+            integer("closed_loop_samples", self.closed_loop_samples, 1))
+
+    @property
+    def sizes(self) -> list[tuple[int, int, int]]:
+        """Every ``(r, n, m)``, in the order they are run."""
+        return [(r, n, m) for r in self.rules for n in self.states for m in self.inputs]
+
+    @property
+    def n_models(self) -> int:
+        return len(self.sizes) * self.models_per_size
+
+    @property
+    def rows_per_model(self) -> int:
+        """Rows of one model: one grid row per design, one row per search."""
+        flf = [k for k in self.methods if k in FLF_METHODS]
+        grid = len(flf) * len(self.alphas) * len(self.phis)
+        return grid + ("quadratic" in self.methods) + len(flf)
+
+    def tasks(self) -> list[tuple[int, int, int, int]]:
+        """Every model as ``(seed, r, n, m)``, size by size.
+
+        The models of one size are consecutive, so that a worker, taking tasks in this
+        order, solves one compiled problem per method many times over instead of
+        compiling again what its cache of compiled problems dropped.
+        """
+        seeds = range(self.first_seed, self.first_seed + self.models_per_size)
+        return [(s, r, n, m) for (r, n, m) in self.sizes for s in seeds]
+
+    def as_dict(self) -> dict:
+        """The configuration as JSON values (for the study's record)."""
+        return {k: list(v) if isinstance(v, tuple) else v
+                for k, v in self.__dict__.items()}
+
+
+def _row(seed: int, r: int, n: int, m: int, spreads: tuple[float, float],
+         **values: Any) -> dict:
+    row = dict.fromkeys(COLUMNS, None)
+    row.update(seed=seed, r=r, n=n, m=m, spread_a=spreads[0], spread_b=spreads[1])
+    row.update(values)
+    # the types of read_rows: a missing number is nan, a missing string None
+    return {k: (math.nan if v is None and COLUMNS[k] is float else
+                float(v) if COLUMNS[k] is float else v) for k, v in row.items()}
+
+
+def _design_row(design: Any, samples: int) -> dict:
+    cert = design.infeasibility
+    loop = None
+    if design.feasible:
+        loop = "ok" if check_decrease(design, n_samples=samples).ok else "failed"
+    return {"verdict": design.verdict, "margin": design.margin,
+            "farkas_min_eig": cert.min_eig if cert is not None else None,
+            "closed_loop": loop, "n_designs": 1, "n_undecided":
+            int(design.verdict == "undecided"), "solve_time": design.solve_time,
+            "wall_time": design.wall_time}
+
+
+def model_rows(config: StudyConfig, seed: int, r: int, n: int,
+               m: int) -> tuple[list[dict], dict]:
+    """Every row of the model ``(seed, r, n, m)``, and facts of the process that ran it.
+
+    Parameters
+    ----------
+    config : StudyConfig
+    seed, r, n, m : int
+        The model, as :func:`tsfuzzy.examples.random_model` builds it.
+
+    Returns
+    -------
+    rows : list of dict
+        :attr:`StudyConfig.rows_per_model` rows with the keys of :data:`COLUMNS`.
+    process : dict
+        ``pid``, ``rss_mb`` (resident size after the model) and ``wall_s``.
+
+    Examples
+    --------
+    >>> from tsfuzzy.study import StudyConfig, model_rows
+    >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=1,
+    ...                   alphas=(0.1,), phis=(1.0,), methods=("quadratic", "global"))
+    >>> rows, process = model_rows(cfg, 0, 2, 2, 1)
+    >>> [(row["method"], row["kind"]) for row in rows]
+    [('quadratic', 'grid'), ('global', 'grid'), ('global', 'phi_max')]
+    """
+    t0 = time.perf_counter()
+    model = examples.random_model(seed, r, n, m)
+    spreads = examples.random_spreads(seed, r, n, m)
+    rows = []
+    for method in config.methods:
+        if method == "quadratic":
+            d = designs.design_method(method, model)
+            rows.append(_row(seed, r, n, m, spreads, method=method, kind="grid",
+                             **_design_row(d, config.closed_loop_samples)))
+            continue
+        for alpha in config.alphas:
+            for phi in config.phis:
+                d = designs.design_method(method, model, alpha, phi)
+                rows.append(_row(seed, r, n, m, spreads, method=method, kind="grid",
+                                 alpha=alpha, phi=phi,
+                                 **_design_row(d, config.closed_loop_samples)))
+        ts = time.perf_counter()
+        res = largest_phi(model, method, config.search_alpha,
+                          bracket=config.search_bracket, rtol=config.search_rtol)
+        if res.design is not None:
+            verdict = "feasible" if res.certified else "undecided"
+            margin = res.design.margin
+        else:
+            verdict = "undecided" if res.n_undecided else "infeasible"
+            margin = None
+        rows.append(_row(seed, r, n, m, spreads, method=method, kind="phi_max",
+                         alpha=config.search_alpha,
+                         phi=None if math.isnan(res.phi_max) else res.phi_max,
+                         verdict=verdict, margin=margin,
+                         phi_hi=None if math.isnan(res.phi_hi) else res.phi_hi,
+                         search_status=res.status, n_designs=res.n_designs,
+                         n_undecided=res.n_undecided,
+                         wall_time=time.perf_counter() - ts))
+    return rows, {"pid": os.getpid(), "rss_mb": _rss_mb(),
+                  "wall_s": time.perf_counter() - t0}
+
+
+def _rss_mb() -> float:
+    """The resident size of this process in MiB (from /proc, or psutil, or nan)."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        try:
+            import psutil
+        except ImportError:
+            return math.nan
+        return psutil.Process().memory_info().rss / 2**20
+
+
+def _model_task(args: tuple) -> tuple[list[dict], dict]:
+    config, task = args
+    return model_rows(config, *task)
+
+
+# ---------------------------------------------------------------------------- table
+
+def _format(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "" if math.isnan(value) else format(value, ".6g")
+    return str(value)
+
+
+def _parse(kind: type, text: str) -> Any:
+    if text == "":
+        return math.nan if kind is float else None
+    return kind(text)
+
+
+def _open(path: Path, mode: str) -> Any:
+    if path.suffix == ".gz":
+        return gzip.open(path, mode + "t", newline="", encoding="utf-8")
+    return open(path, mode, newline="", encoding="utf-8")
+
+
+def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
+               append: bool = False) -> None:
+    """Write rows to a CSV file (gzip-compressed if the name ends in ``.gz``).
+
+    Parameters
+    ----------
+    path : path-like
+    rows : iterable of dict
+        With the keys of :data:`COLUMNS`.
+    append : bool, optional
+        Append to an existing file (its header is not written again). The rows are
+        written in one call and flushed to the disk, so that an interrupted run leaves
+        whole models or a last line cut short, which :func:`read_rows` drops.
+    """
+    path = Path(path)
+    new = not (append and path.exists() and path.stat().st_size > 0)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    if new:
+        w.writerow(COLUMNS)
+    for row in rows:
+        w.writerow([_format(row.get(k)) for k in COLUMNS])
+    with _open(path, "w" if new else "a") as f:
+        f.write(buf.getvalue())
+        f.flush()
+        if hasattr(f, "fileno"):
+            try:
+                os.fsync(f.fileno())
+            except (OSError, io.UnsupportedOperation):
+                pass
+
+
+def read_rows(path: str | os.PathLike) -> list[dict]:
+    """The rows of a study table, typed as :data:`COLUMNS` (empty numbers as nan).
+
+    A last line without its newline (a write cut short) is dropped.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    list of dict
+
+    Raises
+    ------
+    ValueError
+        If the header is not :data:`COLUMNS` or a value does not parse.
+    """
+    path = Path(path)
+    with _open(path, "r") as f:
+        text = f.read()
+    if text and not text.endswith("\n"):
+        text = text[:text.rfind("\n") + 1]
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        return []
+    if tuple(header) != tuple(COLUMNS):
+        raise ValueError(f"{path.name}: the columns are {header}, expected {list(COLUMNS)}")
+    rows = []
+    for i, values in enumerate(reader, start=2):
+        if len(values) != len(COLUMNS):
+            raise ValueError(f"{path.name}, line {i}: {len(values)} values, expected "
+                             f"{len(COLUMNS)}")
+        try:
+            rows.append({k: _parse(t, v) for (k, t), v in zip(COLUMNS.items(), values)})
+        except ValueError as err:
+            raise ValueError(f"{path.name}, line {i}: {err}") from None
+    return rows
+
+
+def _finished(rows: list[dict], per_model: int) -> tuple[list[dict], set]:
+    """The rows of complete models, and those models as ``(seed, r, n, m)``."""
+    by_model = defaultdict(list)
+    for row in rows:
+        by_model[row["seed"], row["r"], row["n"], row["m"]].append(row)
+    done = {k for k, v in by_model.items() if len(v) == per_model}
+    return [row for k in by_model if k in done for row in by_model[k]], done
+
+
+# ------------------------------------------------------------------------------ run
+
+@dataclass
+class StudyRun:
+    """What :func:`run_study` did.
+
+    Attributes
+    ----------
+    rows : list of dict
+        Every row of the table, resumed and new.
+    n_models : int
+        Models in the table.
+    n_resumed : int
+        Models found finished in the file and not run again.
+    wall_s : float
+        Wall time of this call.
+    processes : list of dict
+        Per model run now: ``pid``, ``rss_mb``, ``wall_s`` and ``order`` (completion
+        order), for the memory and load figures.
+    """
+
+    rows: list[dict] = field(repr=False)
+    n_models: int
+    n_resumed: int
+    wall_s: float
+    processes: list[dict] = field(repr=False)
+
+
+def _local_cluster(n_workers: int) -> tuple[Executor, Callable[[], None]]:
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as err:  # pragma: no cover - the extra is pinned in requirements
+        raise ImportError("the default executor is a Dask LocalCluster: install this "
+                          "checkout's extra, pip install -e \".[distributed]\", or pass "
+                          "executor=") from err
+    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    client = Client(cluster)
+
+    def close() -> None:
+        client.close()
+        cluster.close()
+
+    return client.get_executor(), close
+
+
+class _Serial(Executor):
+    """Runs each task when it is submitted (no process, no thread)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        from concurrent.futures import Future
+
+        fut = Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except BaseException as err:  # noqa: BLE001 - handed to the caller's result()
+            fut.set_exception(err)
+        return fut
+
+
+def run_study(config: StudyConfig, path: str | os.PathLike, *,
+              executor: Executor | str = "local-cluster", n_workers: int = 2,
+              resume: bool = True, progress: bool = True,
+              tasks: Sequence[tuple[int, int, int, int]] | None = None) -> StudyRun:
+    """Run the study, appending each finished model's rows to ``path``.
+
+    Parameters
+    ----------
+    config : StudyConfig
+    path : path-like
+        The CSV file (plain: it is appended to model by model).
+    executor : Executor or {"local-cluster", "serial"}, optional
+        Any :class:`concurrent.futures.Executor` (a process pool, a Dask client's
+        ``get_executor()``); ``"local-cluster"`` (default) starts a Dask
+        ``LocalCluster`` of ``n_workers`` single-threaded processes for the call and
+        closes it after; ``"serial"`` runs in this process.
+    n_workers : int, optional
+        Workers of the local cluster.
+    resume : bool, optional
+        Keep the finished models already in ``path`` and run only the others (a model
+        with fewer rows than :attr:`StudyConfig.rows_per_model`, cut short by an
+        interruption, is run again). False starts a new file.
+    progress : bool, optional
+        Show a tqdm progress bar (on standard error).
+    tasks : sequence of (seed, r, n, m), optional
+        Run these models only (a slice of the study); all of ``config.tasks()`` by
+        default.
+
+    Returns
+    -------
+    StudyRun
+
+    Raises
+    ------
+    TypeError
+        If ``config`` is not a :class:`StudyConfig` or ``executor`` is neither an
+        Executor nor a known name.
+    ValueError
+        If ``path``'s table does not have the study's columns.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from tsfuzzy.study import StudyConfig, run_study
+    >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=2,
+    ...                   alphas=(0.1,), phis=(1.0,), methods=("quadratic", "global"))
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "rows.csv"
+    >>> run = run_study(cfg, out, executor="serial", progress=False)
+    >>> run.n_models, len(run.rows), run.n_resumed
+    (2, 6, 0)
+    >>> run_study(cfg, out, executor="serial", progress=False).n_resumed
+    2
+    """
+    if not isinstance(config, StudyConfig):
+        raise TypeError(f"config must be a StudyConfig, got {type(config).__name__}")
+    if not (isinstance(executor, Executor) or executor in ("local-cluster", "serial")):
+        raise TypeError(f"executor must be a concurrent.futures.Executor, "
+                        f"'local-cluster' or 'serial', got {executor!r}")
+    n_workers = integer("n_workers", n_workers, minimum=1)
+    path = Path(path)
+    todo = list(config.tasks() if tasks is None else tasks)
+    kept, done = [], set()
+    if resume and path.exists():
+        kept, done = _finished(read_rows(path), config.rows_per_model)
+    # rewrite the file with whole models only, then append
+    write_rows(path, kept)
+    pending = [t for t in todo if tuple(t) not in done]
+    t0 = time.perf_counter()
+    close = None
+    if executor == "local-cluster":
+        executor, close = _local_cluster(n_workers) if pending else (_Serial(), None)
+    elif executor == "serial":
+        executor = _Serial()
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), initial=len(todo) - len(pending), unit="model",
+                   desc="models")
+    rows = list(kept)
+    processes = []
+    try:
+        futures = [executor.submit(_model_task, (config, t)) for t in pending]
+        for order, fut in enumerate(as_completed(futures)):
+            new, proc = fut.result()
+            write_rows(path, new, append=True)
+            rows.extend(new)
+            processes.append({**proc, "order": order})
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        if close is not None:
+            close()
+    models = {(row["seed"], row["r"], row["n"], row["m"]) for row in rows}
+    return StudyRun(rows, len(models), len(done & {tuple(t) for t in todo}),
+                    time.perf_counter() - t0, processes)
+
+
+# -------------------------------------------------------------------------- summary
+
+def _key(row: dict) -> tuple[int, int, int, int]:
+    return row["seed"], row["r"], row["n"], row["m"]
+
+
+def _share(k: int, total: int) -> float | None:
+    return k / total if total else None
+
+
+def phi_gains(rows: Sequence[dict], with_l: str = "global",
+              without_l: str = "global-noL") -> list[dict]:
+    """The gain in the largest certified ``phi`` from ``L``, model by model.
+
+    A search ends ``"bracketed"`` (``phi`` certified feasible, ``phi_hi`` certified
+    infeasible), ``"above"`` (feasible at the bracket's upper end: the bound is at least
+    that), ``"below"`` (not certified feasible at its lower end) or ``"unbracketed"``.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of the study table.
+    with_l, without_l : str, optional
+        The two methods compared.
+
+    Returns
+    -------
+    list of dict
+        One per model with both searches: ``seed``, ``r``, ``n``, ``m``, the two
+        statuses ``status_l``, ``status_nol``, the bounds ``phi_l``, ``phi_nol`` (nan
+        unless certified feasible), and ``gain = phi_l / phi_nol``, a number only when
+        both searches are bracketed (else nan), and ``gain_at_least``, the lower bound
+        ``phi_l / phi_nol`` when ``L``'s search ended above the bracket and the other's
+        bracketed (else nan).
+    """
+    search = {(_key(row), row["method"]): row for row in rows if row["kind"] == "phi_max"}
+    out = []
+    for (key, method), row in search.items():
+        if method != with_l or (key, without_l) not in search:
+            continue
+        other = search[key, without_l]
+        phi_l = row["phi"] if row["verdict"] == "feasible" else math.nan
+        phi_nol = other["phi"] if other["verdict"] == "feasible" else math.nan
+        sl, snol = row["search_status"], other["search_status"]
+        both = sl == snol == "bracketed" and row["verdict"] == other["verdict"] == "feasible"
+        above = (sl == "above" and snol == "bracketed"
+                 and row["verdict"] == other["verdict"] == "feasible")
+        out.append({"seed": key[0], "r": key[1], "n": key[2], "m": key[3],
+                    "status_l": sl, "status_nol": snol, "phi_l": phi_l,
+                    "phi_nol": phi_nol, "gain": phi_l / phi_nol if both else math.nan,
+                    "gain_at_least": phi_l / phi_nol if above else math.nan})
+    return out
+
+
+def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
+    """The study's figures: shares certified, the claim counted, the gain from ``L``.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of the study table (whole models).
+    config : StudyConfig
+        The configuration they were run with.
+
+    Returns
+    -------
+    dict
+        JSON values:
+
+        * ``n_models``, ``n_rows``, ``n_undecided``, ``share_undecided``,
+          ``closed_loop_failed`` (feasible grid designs whose sampled decrease check
+          failed);
+        * ``by_size``: per ``(r, n, m)``, method and grid point (``alpha``, ``phi``:
+          None for the quadratic PDC), the counts ``feasible``, ``infeasible``,
+          ``undecided`` and ``share_feasible``;
+        * ``quadratic_share``: per ``"r,n,m"``, the share of models the quadratic PDC
+          conditions certify;
+        * ``only_l``: grid points ``(model, alpha, phi)`` at which Theorem 2 with ``L``
+          is certified feasible and every other method certified infeasible (the claim,
+          counted), in all and per point, with the models where it happens at least
+          once;
+        * ``l_over_nol``: grid points where ``L`` turns a certified infeasible Theorem 2
+          into a certified feasible one;
+        * ``against_l``: grid points where another method is certified feasible and
+          Theorem 2 with ``L`` certified infeasible (evidence against "less
+          conservative" in general), by method;
+        * ``phi_gain``: the gain ``phi_max(L) / phi_max(no L)`` over the models where
+          both searches are bracketed (:func:`phi_gains`): quantiles, the share above
+          the searches' resolution ``1 + search_rtol`` (a gain the bisection can tell
+          from none), the same share by size, the models where ``L``'s bound is above
+          the bracket and the other's inside it (a gain of at least the ratio), the
+          models where only ``L`` is feasible at the bracket's lower end, and the models
+          where both bounds are above the bracket (``phi`` does not limit either).
+    """
+    if not isinstance(config, StudyConfig):
+        raise TypeError(f"config must be a StudyConfig, got {type(config).__name__}")
+    rows = list(rows)
+    models = sorted({_key(row) for row in rows})
+    undecided = int(sum(row["verdict"] == "undecided" for row in rows))
+    grid = {(_key(row), row["method"], None if math.isnan(row["alpha"]) else row["alpha"],
+             None if math.isnan(row["phi"]) else row["phi"]): row
+            for row in rows if row["kind"] == "grid"}
+    counts: dict = defaultdict(lambda: dict.fromkeys(VERDICTS, 0))
+    for (key, method, alpha, phi), row in grid.items():
+        counts[key[1:], method, alpha, phi][row["verdict"]] += 1
+    by_size = []
+    for (size, method, alpha, phi), c in sorted(
+            counts.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[0][2] or 0,
+                                            kv[0][3] or 0)):
+        total = sum(c.values())
+        by_size.append({"r": size[0], "n": size[1], "m": size[2], "method": method,
+                        "alpha": alpha, "phi": phi, **c,
+                        "share_feasible": _share(c["feasible"], total)})
+    quadratic_share = {f"{d['r']},{d['n']},{d['m']}": d["share_feasible"]
+                       for d in by_size if d["method"] == "quadratic"}
+
+    points = [(a, p) for a in config.alphas for p in config.phis]
+    others = [k for k in config.methods if k != "global"]
+    only_l = {f"{a:g},{p:g}": 0 for a, p in points}
+    l_over_nol = dict(only_l)
+    against: dict = {k: 0 for k in others}
+    models_only_l = set()
+    n_points = 0
+    for key in models:
+        for a, p in points:
+            g = grid.get((key, "global", a, p))
+            if g is None:
+                continue
+            n_points += 1
+            v = {k: (grid.get((key, k, a, p)) or grid.get((key, k, None, None)) or {}
+                     ).get("verdict") for k in others}
+            if g["verdict"] == "feasible" and all(x == "infeasible" for x in v.values()):
+                only_l[f"{a:g},{p:g}"] += 1
+                models_only_l.add(key)
+            if g["verdict"] == "feasible" and v.get("global-noL") == "infeasible":
+                l_over_nol[f"{a:g},{p:g}"] += 1
+            if g["verdict"] == "infeasible":
+                for k, x in v.items():
+                    against[k] += int(x == "feasible")
+
+    gains = phi_gains(rows)
+    both = np.array([g["gain"] for g in gains if np.isfinite(g["gain"])])
+    resolution = 1.0 + config.search_rtol
+    by_size_gain = defaultdict(lambda: [0, 0])
+    for g in gains:
+        if np.isfinite(g["gain"]):
+            cell = by_size_gain[f"{g['r']},{g['n']},{g['m']}"]
+            cell[0] += 1
+            cell[1] += bool(g["gain"] > resolution)
+    phi_gain = {
+        "models_both_certified": int(both.size),
+        "quantiles": ({q: float(np.quantile(both, float(q))) for q in
+                       ("0", "0.1", "0.25", "0.5", "0.75", "0.9", "1")}
+                      if both.size else {}),
+        "share_above_resolution": _share(int((both > resolution).sum()), both.size),
+        "resolution": resolution,
+        "gain_at_least": [float(g["gain_at_least"]) for g in gains
+                          if np.isfinite(g["gain_at_least"])],
+        "both_above": int(sum(g["status_l"] == g["status_nol"] == "above"
+                              for g in gains)),
+        "only_l_at_lower_end": int(sum(bool(np.isfinite(g["phi_l"])
+                                            and np.isnan(g["phi_nol"])) for g in gains)),
+        "share_above_resolution_by_size": {k: _share(v[1], v[0])
+                                           for k, v in sorted(by_size_gain.items())},
+    }
+    closed_loop_failed = sum(row["closed_loop"] == "failed" for row in rows)
+    return {"n_models": len(models), "n_rows": len(rows), "n_undecided": undecided,
+            "share_undecided": _share(undecided, len(rows)),
+            "closed_loop_failed": closed_loop_failed, "by_size": by_size,
+            "quadratic_share": quadratic_share,
+            "only_l": {"points": n_points, "count": sum(only_l.values()),
+                       "by_point": only_l, "models": len(models_only_l)},
+            "l_over_nol": {"count": sum(l_over_nol.values()), "by_point": l_over_nol},
+            "against_l": against, "phi_gain": phi_gain}
