@@ -68,6 +68,10 @@ sphinx:
     # the rule would end the document ("Document may not end with a transition").
     myst_footnote_transition: false
     numfig: true
+    # book/_static/tsfuzzy.css: code cells (formatted to 88 columns) fit their box at a
+    # 1280-pixel window, and long output lines wrap (tests/browser/test_book_html.py).
+    html_static_path: [book/_static]
+    html_css_files: [tsfuzzy.css]
     # Markdown produced by code cells (IPython.display.Markdown) is parsed as MyST,
     # so tables built in code render as tables.
     nb_render_markdown_format: myst

@@ -181,8 +181,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--models-per-size", type=int, default=112,
                         help="models of each (r, n, m); 18 sizes (default 112: 2016)")
-    parser.add_argument("--slice", type=int, default=2,
-                        help="models of each size in the speed-up slice (default 2)")
+    parser.add_argument("--slice", type=int, default=6,
+                        help="models of each size in the speed-up slice (default 6)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--fresh", action="store_true",
                         help="start over instead of resuming studies/" + PARTIAL)

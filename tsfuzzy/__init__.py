@@ -16,6 +16,7 @@ ensemble      many initial states at once: the transient and the true domain of 
 readings      readings of a printed local design: which variant of Theorem 3 produced it
 regions       feasibility grids and frontiers over a parameter plane (chapter 4)
 search        systematic searches of the design parameters (alpha, phi, mu)
+study         the random-model study: how often the derivative term helps (chapter 9)
 plots         plotting helpers for the chapters (each takes and returns an ``ax``)
 examples      the models of the paper's numerical examples
 verdicts      the verdict words of the book's claims, from their evidence
@@ -42,6 +43,7 @@ from . import (
     results,
     search,
     simulation,
+    study,
     verdicts,
 )
 from .certificates import check_decrease, evaluate_blocks

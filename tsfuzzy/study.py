@@ -43,6 +43,7 @@ import numpy as np
 from . import designs, examples, methods
 from ._validation import integer, positive_scalar
 from .certificates import check_decrease
+from .results import DESIGN_VERDICTS
 from .search import largest_phi
 
 __all__ = [
@@ -78,7 +79,7 @@ COLUMNS: dict[str, type] = {
     "wall_time": float,
 }
 
-VERDICTS = ("feasible", "infeasible", "undecided")
+VERDICTS = DESIGN_VERDICTS  # the order of the counts
 
 
 def _positive_tuple(name: str, values: Any) -> tuple[float, ...]:
@@ -103,7 +104,7 @@ def _sizes(name: str, values: Any, minimum: int) -> tuple[int, ...]:
 class StudyConfig:
     """What the study runs; every field is checked when the configuration is made.
 
-    Parameters
+    Attributes
     ----------
     rules, states, inputs : sequence of int
         The sizes ``r`` (>= 2), ``n`` and ``m`` (>= 1); every combination is studied.
@@ -358,6 +359,19 @@ def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
         Append to an existing file (its header is not written again). The rows are
         written in one call and flushed to the disk, so that an interrupted run leaves
         whole models or a last line cut short, which :func:`read_rows` drops.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from tsfuzzy.study import COLUMNS, read_rows, write_rows
+    >>> row = dict.fromkeys(COLUMNS)
+    >>> row.update(seed=0, r=2, n=2, m=1, method="quadratic", kind="grid",
+    ...            verdict="feasible", margin=-0.25)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "rows.csv.gz"
+    >>> write_rows(path, [row])
+    >>> back = read_rows(path)[0]
+    >>> back["verdict"], back["margin"], back["alpha"]
+    ('feasible', -0.25, nan)
     """
     path = Path(path)
     new = not (append and path.exists() and path.stat().st_size > 0)
@@ -378,7 +392,7 @@ def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
 
 
 def read_rows(path: str | os.PathLike) -> list[dict]:
-    """The rows of a study table, typed as :data:`COLUMNS` (empty numbers as nan).
+    r"""The rows of a study table, typed as :data:`COLUMNS` (empty numbers as nan).
 
     A last line without its newline (a write cut short) is dropped.
 
@@ -394,6 +408,17 @@ def read_rows(path: str | os.PathLike) -> list[dict]:
     ------
     ValueError
         If the header is not :data:`COLUMNS` or a value does not parse.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from tsfuzzy.study import read_rows
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "other.csv"
+    >>> _ = path.write_text("a,b\n1,2\n")
+    >>> read_rows(path)
+    Traceback (most recent call last):
+        ...
+    ValueError: other.csv: the columns are ['a', 'b'], expected [...]
     """
     path = Path(path)
     with _open(path, "r") as f:
@@ -446,6 +471,17 @@ class StudyRun:
     processes : list of dict
         Per model run now: ``pid``, ``rss_mb``, ``wall_s`` and ``order`` (completion
         order), for the memory and load figures.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from tsfuzzy.study import StudyConfig, run_study
+    >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=1,
+    ...                   alphas=(0.1,), phis=(1.0,), methods=("quadratic",))
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "rows.csv"
+    >>> run = run_study(cfg, out, executor="serial", progress=False)
+    >>> run.n_models, run.n_resumed, len(run.processes)
+    (1, 0, 1)
     """
 
     rows: list[dict] = field(repr=False)
@@ -471,20 +507,6 @@ def _local_cluster(n_workers: int) -> tuple[Executor, Callable[[], None]]:
         cluster.close()
 
     return client.get_executor(), close
-
-
-class _Serial(Executor):
-    """Runs each task when it is submitted (no process, no thread)."""
-
-    def submit(self, fn, /, *args, **kwargs):
-        from concurrent.futures import Future
-
-        fut = Future()
-        try:
-            fut.set_result(fn(*args, **kwargs))
-        except BaseException as err:  # noqa: BLE001 - handed to the caller's result()
-            fut.set_exception(err)
-        return fut
 
 
 def run_study(config: StudyConfig, path: str | os.PathLike, *,
@@ -556,10 +578,8 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     pending = [t for t in todo if tuple(t) not in done]
     t0 = time.perf_counter()
     close = None
-    if executor == "local-cluster":
-        executor, close = _local_cluster(n_workers) if pending else (_Serial(), None)
-    elif executor == "serial":
-        executor = _Serial()
+    if executor == "local-cluster" and pending:
+        executor, close = _local_cluster(n_workers)
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -568,15 +588,37 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
                    desc="models")
     rows = list(kept)
     processes = []
+    def keep(new: list[dict], proc: dict) -> None:
+        write_rows(path, new, append=True)
+        rows.extend(new)
+        processes.append({**proc, "order": len(processes)})
+        if bar is not None:
+            bar.update(1)
+
+    futures = []
     try:
+        if not isinstance(executor, Executor):
+            # "serial" (or nothing left to run): one model after the other, each written
+            # as soon as it is finished
+            for t in pending:
+                keep(*_model_task((config, t)))
+            pending = []
         futures = [executor.submit(_model_task, (config, t)) for t in pending]
-        for order, fut in enumerate(as_completed(futures)):
-            new, proc = fut.result()
-            write_rows(path, new, append=True)
-            rows.extend(new)
-            processes.append({**proc, "order": order})
-            if bar is not None:
-                bar.update(1)
+        written = set()
+        for fut in as_completed(futures):
+            if fut.exception() is not None:
+                # a task failed (not a design: their failures are rows): keep every
+                # model already finished, stop the rest, and report the error
+                for other in futures:
+                    other.cancel()
+                for other in futures:
+                    if (other is not fut and other not in written and other.done()
+                            and not other.cancelled() and other.exception() is None):
+                        keep(*other.result())
+                        written.add(other)
+                raise fut.exception()
+            keep(*fut.result())
+            written.add(fut)
     finally:
         if bar is not None:
             bar.close()
@@ -621,6 +663,20 @@ def phi_gains(rows: Sequence[dict], with_l: str = "global",
         both searches are bracketed (else nan), and ``gain_at_least``, the lower bound
         ``phi_l / phi_nol`` when ``L``'s search ended above the bracket and the other's
         bracketed (else nan).
+
+    Examples
+    --------
+    >>> import math
+    >>> from tsfuzzy.study import COLUMNS, phi_gains
+    >>> def search(method, phi, status):
+    ...     row = dict.fromkeys(COLUMNS, math.nan)
+    ...     row.update(seed=0, r=2, n=2, m=1, method=method, kind="phi_max", phi=phi,
+    ...                verdict="feasible", search_status=status)
+    ...     return row
+    >>> g = phi_gains([search("global", 3.0, "bracketed"),
+    ...                search("global-noL", 1.5, "bracketed")])
+    >>> g[0]["gain"], math.isnan(g[0]["gain_at_least"])
+    (2.0, True)
     """
     search = {(_key(row), row["method"]): row for row in rows if row["kind"] == "phi_max"}
     out = []
@@ -680,6 +736,16 @@ def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
           the bracket and the other's inside it (a gain of at least the ratio), the
           models where only ``L`` is feasible at the bracket's lower end, and the models
           where both bounds are above the bracket (``phi`` does not limit either).
+
+    Examples
+    --------
+    >>> from tsfuzzy.study import StudyConfig, model_rows, summarize
+    >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=1,
+    ...                   alphas=(0.1,), phis=(1.0,))
+    >>> rows, _ = model_rows(cfg, 0, 2, 2, 1)
+    >>> s = summarize(rows, cfg)
+    >>> s["n_models"], s["n_rows"], s["only_l"]["points"]
+    (1, 7, 1)
     """
     if not isinstance(config, StudyConfig):
         raise TypeError(f"config must be a StudyConfig, got {type(config).__name__}")

@@ -13,7 +13,10 @@ Playwright, and checks, for each page:
 * every internal link resolves to a file of the build, and its ``#anchor`` to an id;
 * every chapter page offers its ``.ipynb`` for download;
 
-and writes a full-page screenshot under ``_build/screenshots/``.
+and writes a full-page screenshot under ``_build/screenshots/``. A second test opens
+every page built from a notebook in a 1280-pixel window and checks that no code block
+(input cell, output, code in the text) is wider than its box, and that an input box holds
+the 88 columns the code cells are formatted to (book/_static/tsfuzzy.css).
 """
 
 from __future__ import annotations
@@ -53,6 +56,11 @@ def _pages() -> list[str]:
 
 
 PAGES = _pages()
+# Pages built from a notebook (chapters/ and the notebooks of book/): their code cells are
+# formatted to CODE_COLUMNS columns (chapters/ruff.toml).
+NOTEBOOK_PAGES = [p for p in PAGES if (HTML / "_sources" / p).with_suffix(".ipynb").is_file()]
+CODE_COLUMNS = 88
+MIN_CODE_FONT_PX = 12
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
@@ -185,3 +193,66 @@ def test_page(page_path: str, server: str, browser) -> None:
     assert not broken, f"{page_path}: broken internal links {broken}"
     if page_path.startswith("chapters/"):
         assert downloads, f"{page_path} offers no .ipynb download"
+
+
+# Every <pre> of the article: its size, font, padding, and its longest line.
+_CODE_BLOCKS = """() => {
+    const canvas = document.createElement('canvas').getContext('2d');
+    return Array.from(document.querySelectorAll('main pre')).map((pre, k) => {
+        const cs = getComputedStyle(pre);
+        canvas.font = `${cs.fontStyle} ${cs.fontWeight} ${cs.fontSize} ${cs.fontFamily}`;
+        const lines = pre.textContent.replace(/\\n$/, '').split('\\n');
+        const longest = lines.reduce((a, b) => (b.length > a.length ? b : a), '');
+        const section = pre.closest('section');
+        return {
+            k,
+            kind: pre.closest('div.cell_output') ? 'output'
+                : pre.closest('div.cell_input') ? 'input' : 'text',
+            where: section ? section.id : '?',
+            scroll: pre.scrollWidth,
+            client: pre.clientWidth,
+            text: pre.clientWidth - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight),
+            charWidth: canvas.measureText('0'.repeat(100)).width / 100,
+            fontPx: parseFloat(cs.fontSize),
+            longest: longest.length,
+            start: longest.slice(0, 50),
+        };
+    });
+}"""
+
+
+def test_code_blocks_fit_their_box_at_1280_px(server: str, browser) -> None:
+    """No code block of a notebook page scrolls sideways in a 1280-pixel window."""
+    assert NOTEBOOK_PAGES, f"no page built from a notebook in {HTML}: build the book first"
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    wide, narrow, small = [], [], []
+    n_blocks = 0
+    try:
+        for page_path in NOTEBOOK_PAGES:
+            page = context.new_page()
+            offline(page)
+            page.goto(f"{server}/{page_path}", wait_until="load")
+            page.wait_for_load_state("networkidle")
+            page.evaluate("() => document.fonts.ready")
+            blocks = page.evaluate(_CODE_BLOCKS)
+            page.close()
+            n_blocks += len(blocks)
+            for b in blocks:
+                where = f"{page_path} #{b['where']} ({b['kind']} block {b['k']})"
+                if b["scroll"] > b["client"] + 1:
+                    wide.append(f"{where}: {b['scroll']} px of content in {b['client']} px, "
+                                f"longest line {b['longest']} columns: {b['start']!r}")
+                columns = b["text"] / b["charWidth"]
+                if b["kind"] == "input" and columns < CODE_COLUMNS:
+                    narrow.append(f"{where}: {columns:.1f} columns")
+                if b["fontPx"] < MIN_CODE_FONT_PX:
+                    small.append(f"{where}: {b['fontPx']} px")
+    finally:
+        context.close()
+    assert n_blocks, f"no code block in {NOTEBOOK_PAGES}"
+    assert not wide, (f"{len(wide)} of {n_blocks} code blocks wider than their box at "
+                      "1280 px (they scroll sideways):\n" + "\n".join(wide))
+    assert not narrow, (f"{len(narrow)} input boxes hold fewer than {CODE_COLUMNS} columns "
+                        "at 1280 px:\n" + "\n".join(sorted(set(narrow))[:20]))
+    assert not small, (f"code set below {MIN_CODE_FONT_PX} px:\n"
+                       + "\n".join(sorted(set(small))[:20]))

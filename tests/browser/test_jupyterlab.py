@@ -13,7 +13,14 @@ autosaves). It drives JupyterLab in headless Chromium and checks:
 * no request of the page left the machine, and every connection of the server and the
   kernel is to 127.0.0.1;
 
-and saves screenshots under ``_build/screenshots/``. The server is stopped, and the
+A second test opens chapter 1 the same way and checks that its markdown is rendered as
+MyST by jupyterlab-myst (pinned in requirements.txt), not by JupyterLab's own renderer:
+no raw role or directive text (``{eq}``, ``{ref}``, ``{prf:...}``, ``{footcite}``,
+``{cite}``, ...) is visible, every ``{eq}`` reference is a numbered link to its
+equation, every ``{prf:...}`` box is rendered, and the only unresolved reference and the
+only error box are the ones the README lists as differences from the HTML book.
+
+Both save screenshots under ``_build/screenshots/``. The server is stopped, and the
 kernel with it, whether the test passes or not: the fixture starts ``make lab`` in a
 process group of its own and ends it (SIGTERM, then SIGKILL for what is left, the
 kernel included, which the server starts in a session of its own).
@@ -45,6 +52,22 @@ SHOTS = ROOT / "_build" / "screenshots"
 START_TIMEOUT_S = 120
 RUN_TIMEOUT_S = 600
 SANITIZE = ROOT / "tests" / "nbval_sanitize.cfg"
+
+# MyST source that must not be visible once jupyterlab-myst has rendered the markdown:
+# roles ({eq}`...`, {prf:ref}, {footcite:p}, ...), directive names and options (JupyterLab's
+# own renderer shows a directive's body as a code block, ":label: ..." included), the
+# label after a display equation ("$$ ... $$ (eq-...)") and targets "(label)=".
+RAW_MYST = re.compile(
+    r"\{(eq|ref|numref|doc|download|term|prf:[a-z]+|footcite(:[a-z]+)?|cite(:[a-z]+)?"
+    r"|glue(:[a-z]+)?|footbibliography|bibliography)\}"
+    r"|^:(label|class|name):|\(eq-[\w-]+\)|^\([\w-]+\)=\s*$", re.MULTILINE)
+# What jupyterlab-myst cannot do in chapter 1 (the README's JupyterLab section lists it):
+# the figure is labelled in its code cell's metadata (myst-nb's mystnb.figure.name),
+# which jupyterlab-myst does not read, so {numref}`fig-quadratic-decrease` stays its label
+# text; and {footbibliography} (sphinxcontrib-bibtex) is not a MyST directive.
+ACCEPTED_UNRESOLVED = {"fig-quadratic-decrease"}
+ACCEPTED_ERROR_BOXES = {"footbibliography - Unknown Directive"}
+UNRESOLVED = re.compile(r"Cross reference target was not found: (\S+)")
 
 
 def _free_port() -> int:
@@ -280,3 +303,128 @@ def test_a_reader_runs_chapter_1_in_jupyterlab(lab, browser):
     assert not page_errors, f"uncaught errors in JupyterLab: {page_errors}"
     assert hashlib.sha256(committed.read_bytes()).hexdigest() == digest, \
         "the committed notebook changed"
+
+
+# Scrolls the open notebook from top to bottom twice and records, for each markdown cell
+# (by its index in the notebook), what its rendered widget shows. JupyterLab renders the
+# cells of a long notebook as they come into view; the second pass sees the references
+# that jupyterlab-myst resolves across cells once every cell has been rendered.
+_READ_MARKDOWN = """async () => {
+    const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
+    const scroller = panel.querySelector('.jp-WindowedPanel-outer');
+    const sleep = ms => new Promise(r => setTimeout(r, ms));
+    const seen = {};
+    const read = () => {
+        for (const cell of panel.querySelectorAll('.jp-MarkdownCell')) {
+            const out = cell.querySelector('.jp-InputArea > :not(.jp-InputPrompt)'
+                                           + ':not(.jp-InputArea-editor):not(.jp-Toolbar)');
+            if (!out || !out.innerText.trim()) continue;
+            seen[cell.dataset.windowedListIndex] = {
+                myst: out.classList.contains('myst'),
+                renderer: out.className,
+                text: out.innerText,
+                eqLinks: Array.from(out.querySelectorAll('a[href^="#eq-"]'))
+                    .filter(a => !a.closest('[id^="eq-"]'))  // not an equation's own number
+                    .map(a => [a.getAttribute('href').slice(1), a.textContent.trim()]),
+                equations: Array.from(out.querySelectorAll('[id^="eq-"]')).map(e => e.id),
+                proofs: Array.from(out.querySelectorAll('aside.myst-proof .myst-proof-title'))
+                    .map(t => t.textContent.trim()),
+                errorBoxes: Array.from(out.querySelectorAll('details > summary'))
+                    .map(s => s.textContent.trim())
+                    .filter(t => /unknown|error|invalid/i.test(t)),
+            };
+        }
+    };
+    for (let pass = 0; pass < 2; pass++) {
+        scroller.scrollTop = 0;
+        await sleep(300);
+        for (let k = 0; k < 500; k++) {
+            read();
+            if (scroller.scrollTop + scroller.clientHeight >= scroller.scrollHeight - 1) break;
+            scroller.scrollTop += scroller.clientHeight / 2;
+            await sleep(150);
+        }
+        await sleep(300);
+        read();
+    }
+    return seen;
+}"""
+
+
+def test_chapter_1_markdown_renders_as_myst_in_jupyterlab(lab, browser):
+    """Chapter 1's markdown in JupyterLab: MyST rendered by jupyterlab-myst, no raw roles.
+
+    The notebook is opened as in the test above (``make lab``, the file browser, a
+    double click). It opens *untrusted*, as for any reader of a fresh clone (the Jupyter
+    data directory holds no signature for it), and that does not matter here:
+    jupyterlab-myst renders markdown, math, references and directives whether or not
+    the notebook is trusted; trust only decides whether it shows the outputs of inline
+    ``{eval}`` expressions, which the book does not use.
+    """
+    nb = json.loads((ROOT / "chapters" / CHAPTER).read_text(encoding="utf-8"))
+    markdown = {i: "".join(c["source"]) for i, c in enumerate(nb["cells"])
+                if c["cell_type"] == "markdown"}
+    source = "\n".join(markdown.values())
+    n_eq_refs = source.count("{eq}`")
+    proof_kinds = re.findall(r"^```\{prf:(\w+)\}", source, re.MULTILINE)
+    assert n_eq_refs and proof_kinds, "chapter 1 has no {eq} reference or {prf:...} box"
+
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = context.new_page()
+    external = offline(page)
+    page_errors: list[str] = []
+    console: list[str] = []
+    page.on("pageerror", lambda e: page_errors.append(str(e)))
+    page.on("console", lambda m: console.append(m.text) if m.type == "error" else None)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    try:
+        page.goto(f"{lab['base']}/?token={lab['token']}")
+        page.wait_for_url("**/lab/tree/chapters**", timeout=60_000)
+        page.locator(".jp-DirListing-item", has_text=CHAPTER).dblclick(timeout=60_000)
+        page.wait_for_function(
+            f"document.querySelectorAll('.jp-Notebook .jp-Cell').length >= {len(nb['cells'])}",
+            timeout=60_000)
+        page.wait_for_function("""() => Array.from(document.querySelectorAll(
+            '.jp-MarkdownCell .jp-InputArea > :not(.jp-InputPrompt)'
+            + ':not(.jp-InputArea-editor):not(.jp-Toolbar)'))
+            .some(e => e.innerText.trim())""", timeout=60_000)
+        seen = {int(k): v for k, v in page.evaluate(_READ_MARKDOWN).items()}
+        summary = page.locator(".jp-Notebook .jp-MarkdownCell",
+                               has_text="What this chapter established")
+        summary.scroll_into_view_if_needed()
+        page.wait_for_timeout(500)
+        summary.screenshot(path=str(SHOTS / "jupyterlab__chapter-1-summary.png"))
+    finally:
+        context.close()
+
+    missing = sorted(set(markdown) - set(seen))
+    assert not missing, f"markdown cells never rendered (notebook cell indices): {missing}"
+    raw = [f"cell {i}: ...{seen[i]['text'][max(0, m.start() - 40):m.end() + 40]!r}..."
+           for i in markdown for m in RAW_MYST.finditer(seen[i]["text"])]
+    not_myst = {i: seen[i]["renderer"] for i in markdown if not seen[i]["myst"]}
+    assert not not_myst, (
+        f"{len(not_myst)} of {len(markdown)} markdown cells of {CHAPTER} are rendered by "
+        f"JupyterLab's own markdown renderer ({sorted(set(not_myst.values()))}), not by "
+        "jupyterlab-myst: install the pinned requirements (make venv) and check that "
+        "`.venv/bin/jupyter labextension list` shows jupyterlab-myst enabled. "
+        f"{len(raw)} pieces of raw MyST are visible, e.g. {raw[:3]}")
+    assert not raw, f"raw MyST visible in {CHAPTER} in JupyterLab: {raw}"
+
+    links = [link for i in markdown for link in seen[i]["eqLinks"]]
+    equations = {e for i in markdown for e in seen[i]["equations"]}
+    bad = [link for link in links
+           if link[0] not in equations or not re.fullmatch(r"\(\d+\)", link[1])]
+    assert len(links) == n_eq_refs and not bad, (
+        f"{n_eq_refs} {{eq}} references in the source, {len(links)} equation links "
+        f"rendered; not a numbered link to an equation of the notebook: {bad}")
+    proofs = [t for i in markdown for t in seen[i]["proofs"]]
+    assert len(proofs) == len(proof_kinds) and all(
+        t.lower().startswith(k) for t, k in zip(proofs, proof_kinds)), (proofs, proof_kinds)
+
+    boxes = {b for i in markdown for b in seen[i]["errorBoxes"]}
+    assert boxes <= ACCEPTED_ERROR_BOXES, f"MyST error boxes: {boxes - ACCEPTED_ERROR_BOXES}"
+    unresolved = {m for text in console for m in UNRESOLVED.findall(text)}
+    assert unresolved <= ACCEPTED_UNRESOLVED, \
+        f"unresolved references in {CHAPTER}: {sorted(unresolved - ACCEPTED_UNRESOLVED)}"
+    assert not external, f"requests that left the machine: {external}"
+    assert not page_errors, f"uncaught errors in JupyterLab: {page_errors}"
