@@ -6,8 +6,11 @@ runs there with the running Python environment (nothing is downloaded) and the c
 own ``tsfuzzy`` first on ``PYTHONPATH``, as ``make benchmarks`` does:
 
 1. **the speed-up**: a slice of the study (``--slice`` models of each size) serially in
-   one process, then the same slice on a fresh two-worker Dask ``LocalCluster``; both
-   wall times, and whether every verdict agrees;
+   this process, then on a fresh one-worker Dask ``LocalCluster`` (a serial run in a
+   worker's environment: Dask starts its workers with one BLAS thread, where this
+   process lets OpenBLAS use every core), then on a fresh two-worker ``LocalCluster``;
+   the three wall times, and whether every verdict of the serial and the two-worker runs
+   agrees;
 2. **the study**: every model of :class:`tsfuzzy.study.StudyConfig` (``--models-per-size``
    of each size) on a two-worker ``LocalCluster``, with a progress bar. Each finished
    model's rows are appended to ``studies/random_models.partial.csv`` in this working
@@ -122,6 +125,10 @@ def run_here(args: argparse.Namespace) -> None:
     serial = study.run_study(cfg, tmp / "serial.csv", executor="serial", resume=False,
                              tasks=slice_tasks)
     print(f"    {serial.wall_s:.1f} s", flush=True)
+    print("=== the same slice on a LocalCluster of 1 worker", flush=True)
+    one = study.run_study(cfg, tmp / "one.csv", executor="local-cluster", n_workers=1,
+                          resume=False, tasks=slice_tasks)
+    print(f"    {one.wall_s:.1f} s", flush=True)
     print(f"=== the same slice on a LocalCluster of {args.workers} workers", flush=True)
     cluster = study.run_study(cfg, tmp / "cluster.csv", executor="local-cluster",
                               n_workers=args.workers, resume=False, tasks=slice_tasks)
@@ -164,6 +171,8 @@ def run_here(args: argparse.Namespace) -> None:
             "slice_models": len(slice_tasks), "slice_serial_s": serial.wall_s,
             "slice_cluster_s": cluster.wall_s,
             "slice_speedup": serial.wall_s / cluster.wall_s,
+            "slice_one_worker_s": one.wall_s,
+            "slice_speedup_over_one_worker": one.wall_s / cluster.wall_s,
             "slice_verdicts_compared": len(vs), "slice_verdicts_differ": differ[:20],
         },
         "memory": _memory(full.processes),
