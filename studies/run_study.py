@@ -22,7 +22,17 @@ own ``tsfuzzy`` first on ``PYTHONPATH``, as ``make benchmarks`` does:
    points of the run, and :func:`tsfuzzy.study.summarize` of the table. No path of the
    machine is recorded.
 
+``--memory-only`` measures, in the same kind of clean clone, whether a worker's resident
+size grows with the number of models at a fixed size: one fresh process runs
+``--memory-models`` models of the largest size one after the other and reads its
+resident size after each; the record's ``memory_growth`` (added to the existing
+``studies/record.json``) gives it after the first quarter and after all of them. The
+study's own ``memory`` figures mix that growth with the growth from larger problems
+(the sizes run in order, the largest last) and from the cache of compiled problems
+filling up (one entry per method and size).
+
 Run:  .venv/bin/python studies/run_study.py [--models-per-size N] [--slice K] [--fresh]
+      .venv/bin/python studies/run_study.py --memory-only [--memory-models N]
 """
 
 from __future__ import annotations
@@ -103,6 +113,27 @@ def _sorted(rows: list[dict], methods: tuple) -> list[dict]:
     return sorted(rows, key=key)
 
 
+def memory_growth(n_models: int) -> dict:
+    """Resident size of this process along ``n_models`` models of the largest size."""
+    import tsfuzzy
+    from tsfuzzy import study
+
+    cfg = study.StudyConfig(models_per_size=n_models)
+    size = cfg.sizes[-1]
+    rss = []
+    t0 = time.perf_counter()
+    for seed in range(n_models):
+        _, proc = study.model_rows(cfg, seed, *size)
+        rss.append(proc["rss_mb"])
+    q = max(1, n_models // 4)
+    cache = tsfuzzy.problem_cache_info()
+    return {"size": list(size), "models": n_models, "wall_s": time.perf_counter() - t0,
+            "rss_mb_after_first_quarter": rss[q - 1], "rss_mb_after_all": rss[-1],
+            "rss_mb_max": max(rss), "growth_mb_per_100_models":
+            100.0 * (rss[-1] - rss[q - 1]) / max(1, n_models - q),
+            "compiled_problems_cached": cache.size, "load_average_after": _load()}
+
+
 def run_here(args: argparse.Namespace) -> None:
     """Run in this checkout (a clean clone); write the outputs to ``args.out``."""
     import tsfuzzy
@@ -112,6 +143,15 @@ def run_here(args: argparse.Namespace) -> None:
     if not Path(tsfuzzy.__file__).resolve().is_relative_to(repo):
         raise SystemExit("the checkout's tsfuzzy is not the one imported")
     out = Path(args.out)
+    if args.memory_only:
+        record = json.loads((out / RECORD).read_text())
+        growth = memory_growth(args.memory_models)
+        growth["commit"] = run_all._git("rev-parse", "HEAD", cwd=repo)
+        growth["date"] = run_all._now()
+        record["memory_growth"] = growth
+        (out / RECORD).write_text(json.dumps(_json_safe(record), indent=1) + "\n")
+        print(json.dumps(growth))
+        return
     cfg = study.StudyConfig(models_per_size=args.models_per_size)
     run = run_all.machine()
     run["load_average_at_start"] = _load()
@@ -195,6 +235,10 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--fresh", action="store_true",
                         help="start over instead of resuming studies/" + PARTIAL)
+    parser.add_argument("--memory-only", action="store_true",
+                        help="measure a worker's resident size along many models of one "
+                             "size and add it to studies/record.json")
+    parser.add_argument("--memory-models", type=int, default=80)
     parser.add_argument("--in-checkout", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -208,13 +252,18 @@ def main() -> None:
     print(f"clean clone of {commit[:10]}", flush=True)
     cmd = [sys.executable, "studies/run_study.py", "--in-checkout", "--out", str(HERE),
            "--models-per-size", str(args.models_per_size), "--slice", str(args.slice),
-           "--workers", str(args.workers)] + (["--fresh"] if args.fresh else [])
+           "--workers", str(args.workers), "--memory-models", str(args.memory_models)]
+    cmd += ["--fresh"] if args.fresh else []
+    cmd += ["--memory-only"] if args.memory_only else []
     proc = subprocess.run(cmd, cwd=checkout, env=book_build.environment(checkout),
                           stdin=subprocess.DEVNULL, check=False)
     shutil.rmtree(checkout.parent, ignore_errors=True)
     if proc.returncode:
         raise SystemExit(f"the study failed (exit {proc.returncode}); finished models are "
                          f"kept in studies/{PARTIAL}: run again to resume")
+    if args.memory_only:
+        print(f"studies/{RECORD} updated")
+        return
     (HERE / PARTIAL).unlink(missing_ok=True)
     (HERE / PARTIAL_META).unlink(missing_ok=True)
     print(f"studies/{TABLE} and studies/{RECORD} written")
