@@ -21,6 +21,7 @@ parts:
     chapters:
       - file: chapters/07-beyond-the-paper
       - file: chapters/08-claims-measured
+      - file: chapters/09-how-often-the-derivative-term-helps
   - caption: Back matter
     chapters:
       - file: book/api

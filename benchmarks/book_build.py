@@ -5,7 +5,9 @@ Runs, in a checkout that holds committed files only, the two commands of the Mak
 
 * ``jupyter-book build . -W --keep-going -n`` (executes every notebook of the book);
 * ``python -m pytest tests chapters [book] --ignore=tests/browser --nbval
-  --nbval-current-env -p no:cacheprovider [--nbval-sanitize-with ...]``.
+  --nbval-current-env -p no:cacheprovider [--nbval-sanitize-with ...]``, twice: serially
+  in one process (``-p no:xdist``), then as ``make test`` runs it, one pytest-xdist
+  worker per core with each file on one worker (``-n auto --dist loadfile``).
 
 ``run_all.py`` calls :func:`run` inside the clean clone it makes for all the studies; on
 its own, the script clones the repository's HEAD into a temporary directory first.
@@ -102,15 +104,23 @@ def run(checkout: Path | None = None, keep: bool = False) -> dict:
                     if _WARNING.search(line) and "IPKernelApp" not in line]
 
         paths = _test_paths((checkout / "Makefile").read_text())
-        cmd = [sys.executable, "-m", "pytest", *paths, "--ignore=tests/browser",
-               "--nbval", "--nbval-current-env", "-p", "no:cacheprovider", "-q"]
+        base = [sys.executable, "-m", "pytest", *paths, "--ignore=tests/browser",
+                "--nbval", "--nbval-current-env", "-p", "no:cacheprovider", "-q"]
         if (checkout / "tests/nbval_sanitize.cfg").exists():
-            cmd += ["--nbval-sanitize-with", "tests/nbval_sanitize.cfg"]
-        test_s, test_rc = _run(cmd, checkout, env, tmp / "test.log")
-        tail = (tmp / "test.log").read_text(errors="replace").strip().splitlines()
-        summary = _ANSI.sub("", tail[-1]).strip("= ") if tail else ""
-        failed = [line.split(" - ")[0].removeprefix("FAILED ") for line in tail
-                  if line.startswith("FAILED ")]
+            base += ["--nbval-sanitize-with", "tests/nbval_sanitize.cfg"]
+        # the same tests serially (one process) and as `make test` runs them (one worker
+        # per core, each file on one worker)
+        runs = {}
+        for name, extra in (("serial", ["-p", "no:xdist"]),
+                            ("parallel", ["-n", "auto", "--dist", "loadfile"])):
+            secs, rc = _run(base + extra, checkout, env, tmp / f"test_{name}.log")
+            tail = (tmp / f"test_{name}.log").read_text(errors="replace").strip().splitlines()
+            runs[name] = {"s": secs, "rc": rc,
+                          "summary": _ANSI.sub("", tail[-1]).strip("= ") if tail else "",
+                          "failed": [line.split(" - ")[0].removeprefix("FAILED ")
+                                     for line in tail if line.startswith("FAILED ")][:50]}
+        test_s, test_rc = runs["serial"]["s"], runs["serial"]["rc"]
+        summary, failed = runs["serial"]["summary"], runs["serial"]["failed"]
         notebooks = sorted(str(p.relative_to(checkout)) for p in checkout.glob("*/*.ipynb")
                            if p.parts[-2] in paths)
         if keep:
@@ -119,6 +129,12 @@ def run(checkout: Path | None = None, keep: bool = False) -> dict:
                 "book_warnings": len(warnings), "warnings": warnings[:20],
                 "test_s": test_s, "test_rc": test_rc, "test_paths": paths,
                 "test_summary": summary, "tests_failed": failed[:50],
+                "test_parallel_s": runs["parallel"]["s"],
+                "test_parallel_rc": runs["parallel"]["rc"],
+                "test_parallel_summary": runs["parallel"]["summary"],
+                "tests_parallel_failed": runs["parallel"]["failed"],
+                "test_parallel_ratio": runs["parallel"]["s"] / test_s,
+                "cpu_count": os.cpu_count(),
                 "notebooks_tested": notebooks}
     finally:
         if not keep:
@@ -135,6 +151,13 @@ def report(res: dict) -> None:
           f"(exit {res['test_rc']}: {res['test_summary']})")
     for name in res["tests_failed"]:
         print("    failed:", name)
+    if "test_parallel_s" in res:
+        print(f"the same tests on {res['cpu_count']} workers (-n auto --dist loadfile): "
+              f"{res['test_parallel_s']:7.1f} s (exit {res['test_parallel_rc']}: "
+              f"{res['test_parallel_summary']}); {res['test_parallel_ratio']:.2f} x the "
+              f"serial time")
+        for name in res["tests_parallel_failed"]:
+            print("    failed:", name)
 
 
 def main() -> None:

@@ -287,10 +287,10 @@ def random_model(seed: int, r: int, n: int, m: int, *, spread_a: float | None = 
     entries: the common pair has a state matrix of spectral radius about 1 (one time
     unit) and an input matrix of unit column norm, and the spreads set how far the rules
     are from it. Unless given, the spreads are drawn log-uniform in
-    ``SPREAD_RANGE``, each model its own: with a small spread, one quadratic
-    Lyapunov function serves every rule, with a large one the convex combination
-    ``B(h)`` of the input matrices can lose rank and no law stabilizes the model, and in
-    between the conditions differ. The mixture makes the study informative at every
+    ``SPREAD_RANGE``, each model its own: with small spreads the rules are so alike that
+    one quadratic Lyapunov function serves all of them, with large ones they are so
+    different that no condition certifies the model, and in between the conditions can
+    differ. The mixture makes the study informative at every
     size (the share of models the quadratic PDC conditions certify, by size, is in the
     study's record); fixing the spreads gives one slice of it.
 

@@ -1,0 +1,115 @@
+"""The committed study: studies/random_models.csv.gz and studies/record.json.
+
+The table has the schema of ``tsfuzzy.study.COLUMNS``, one whole set of rows per model
+of the recorded configuration, and spreads that the generator gives again for the
+recorded seeds; the record's summary is the summary of the table, recomputed here, and
+names no path of the machine.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+import tsfuzzy as tsf
+from tsfuzzy import study
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDIES = ROOT / "studies"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import results as bench
+
+
+@pytest.fixture(scope="module")
+def record():
+    return json.loads((STUDIES / "record.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def config(record):
+    return study.StudyConfig(**record["config"])
+
+
+@pytest.fixture(scope="module")
+def table():
+    return study.read_rows(STUDIES / "random_models.csv.gz")
+
+
+def test_the_table_has_the_schema(table):
+    with study._open(STUDIES / "random_models.csv.gz", "r") as f:
+        header = f.readline().strip().split(",")
+    assert header == list(study.COLUMNS)
+    for row in table:
+        assert row["verdict"] in tsf.results.DESIGN_VERDICTS
+        assert row["kind"] in ("grid", "phi_max")
+        assert row["closed_loop"] in (None, "ok", "failed")
+        if row["kind"] == "phi_max":
+            assert row["search_status"] in ("bracketed", "above", "below", "unbracketed")
+
+
+def test_every_model_of_the_configuration_is_whole(table, config):
+    per_model = Counter((r["seed"], r["r"], r["n"], r["m"]) for r in table)
+    assert set(per_model) == set(config.tasks())
+    assert set(per_model.values()) == {config.rows_per_model}
+    methods = Counter(r["method"] for r in table)
+    assert set(methods) == set(config.methods)
+
+
+def test_grid_rows_are_the_configured_points(table, config):
+    for row in table:
+        if row["kind"] != "grid":
+            assert row["alpha"] == config.search_alpha
+            continue
+        if row["method"] == "quadratic":
+            assert math.isnan(row["alpha"]) and math.isnan(row["phi"])
+        else:
+            assert row["alpha"] in config.alphas and row["phi"] in config.phis
+
+
+def test_the_spreads_are_the_generators(table):
+    seen = {}
+    for row in table:
+        seen.setdefault((row["seed"], row["r"], row["n"], row["m"]),
+                        (row["spread_a"], row["spread_b"]))
+    for key in list(seen)[::97]:
+        sa, sb = tsf.examples.random_spreads(*key)
+        assert math.isclose(seen[key][0], sa, rel_tol=1e-5)
+        assert math.isclose(seen[key][1], sb, rel_tol=1e-5)
+
+
+def test_certificates_back_the_verdicts(table):
+    for row in table:
+        if row["kind"] != "grid":
+            continue
+        if row["verdict"] == "feasible":
+            assert row["margin"] < 0 and row["closed_loop"] == "ok"
+        elif row["verdict"] == "infeasible":
+            assert row["farkas_min_eig"] > 0
+
+
+def test_the_summary_is_the_tables(record, table, config):
+    again = json.loads(json.dumps(study.summarize(table, config)))
+    summary = record["summary"]
+    for key in ("n_models", "n_rows", "n_undecided", "closed_loop_failed", "only_l",
+                "l_over_nol", "against_l", "quadratic_share"):
+        assert again[key] == summary[key], key
+    assert again["phi_gain"]["models_both_certified"] == \
+        summary["phi_gain"]["models_both_certified"]
+    assert summary["share_undecided"] <= 0.02  # the study's target
+
+
+def test_the_record_names_its_run_and_no_path(record):
+    assert record["schema"] == 1
+    assert re.fullmatch(r"[0-9a-f]{40}", record["run"]["commit"])
+    assert record["run"]["checkout"] == "clean clone of the commit"
+    for key in ("study_s", "slice_serial_s", "slice_one_worker_s", "slice_cluster_s",
+                "slice_speedup"):
+        assert record["timing"][key] > 0
+    assert record["timing"]["slice_verdicts_differ"] == []
+    assert bench.absolute_paths(record) == []
