@@ -20,10 +20,11 @@ $(STAMP): requirements.txt pyproject.toml
 
 # The tests run on TEST_WORKERS processes (pytest-xdist; "auto": one per core). Each
 # file, so each notebook with its kernel, stays on one worker (--dist loadfile), and its
-# cells run in order. TEST_WORKERS=0 runs them serially in one process.
+# cells run in order. TEST_WORKERS=0 runs them serially in one process. The notebooks,
+# the longest files, come first, so that the short test files fill the end of the run.
 TEST_WORKERS ?= auto
 test: venv
-	$(VPY) -m pytest tests chapters book --ignore=tests/browser --nbval --nbval-current-env \
+	$(VPY) -m pytest chapters book tests --ignore=tests/browser --nbval --nbval-current-env \
 		-p no:cacheprovider $(NBVAL_SANITIZE) -n $(TEST_WORKERS) --dist loadfile
 
 book: venv
