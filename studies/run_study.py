@@ -66,12 +66,9 @@ def _load() -> list[float]:
 
 
 def _verdicts(rows: list[dict]) -> dict:
-    """Verdicts by row; the grid point's nan (no alpha, no phi) as None."""
-    def num(x: float) -> float | None:
-        return None if math.isnan(x) else x
+    from tsfuzzy.study import row_key
 
-    return {(r["seed"], r["r"], r["n"], r["m"], r["method"], r["kind"], num(r["alpha"]),
-             num(r["phi"]) if r["kind"] == "grid" else None): r["verdict"] for r in rows}
+    return {row_key(r): r["verdict"] for r in rows}
 
 
 def _json_safe(value):

@@ -54,6 +54,7 @@ __all__ = [
     "model_rows",
     "phi_gains",
     "read_rows",
+    "row_key",
     "run_study",
     "summarize",
     "write_rows",
@@ -296,9 +297,8 @@ def model_rows(config: StudyConfig, seed: int, r: int, n: int,
             margin = None
         rows.append(_row(seed, r, n, m, spreads, method=method, kind="phi_max",
                          alpha=config.search_alpha,
-                         phi=None if math.isnan(res.phi_max) else res.phi_max,
-                         verdict=verdict, margin=margin,
-                         phi_hi=None if math.isnan(res.phi_hi) else res.phi_hi,
+                         phi=res.phi_max, verdict=verdict, margin=margin,
+                         phi_hi=res.phi_hi,
                          search_status=res.status, n_designs=res.n_designs,
                          n_undecided=res.n_undecided,
                          wall_time=time.perf_counter() - ts))
@@ -635,6 +635,38 @@ def _key(row: dict) -> tuple[int, int, int, int]:
     return row["seed"], row["r"], row["n"], row["m"]
 
 
+def row_key(row: dict) -> tuple:
+    """What a row is about: ``(seed, r, n, m, method, kind, alpha, phi)``.
+
+    ``alpha`` and ``phi`` are None where the row has none (the quadratic PDC), and
+    ``phi`` is None for a search (its ``phi`` is the search's result, not its input), so
+    that rows of two runs of the same model compare by key.
+
+    Parameters
+    ----------
+    row : dict
+        A row of the study table.
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> import math
+    >>> from tsfuzzy.study import row_key
+    >>> row_key({"seed": 3, "r": 2, "n": 2, "m": 1, "method": "global",
+    ...          "kind": "phi_max", "alpha": 0.1, "phi": 4.2})
+    (3, 2, 2, 1, 'global', 'phi_max', 0.1, None)
+    >>> row_key({"seed": 3, "r": 2, "n": 2, "m": 1, "method": "quadratic",
+    ...          "kind": "grid", "alpha": math.nan, "phi": math.nan})[6:]
+    (None, None)
+    """
+    alpha = None if math.isnan(row["alpha"]) else row["alpha"]
+    phi = None if row["kind"] != "grid" or math.isnan(row["phi"]) else row["phi"]
+    return _key(row) + (row["method"], row["kind"], alpha, phi)
+
+
 def _share(k: int, total: int) -> float | None:
     return k / total if total else None
 
@@ -752,9 +784,8 @@ def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
     rows = list(rows)
     models = sorted({_key(row) for row in rows})
     undecided = int(sum(row["verdict"] == "undecided" for row in rows))
-    grid = {(_key(row), row["method"], None if math.isnan(row["alpha"]) else row["alpha"],
-             None if math.isnan(row["phi"]) else row["phi"]): row
-            for row in rows if row["kind"] == "grid"}
+    grid = {(k[:4], k[4], k[6], k[7]): row
+            for row in rows if row["kind"] == "grid" for k in [row_key(row)]}
     counts: dict = defaultdict(lambda: dict.fromkeys(VERDICTS, 0))
     for (key, method, alpha, phi), row in grid.items():
         counts[key[1:], method, alpha, phi][row["verdict"]] += 1
