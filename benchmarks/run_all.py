@@ -11,10 +11,13 @@ r and n grow, and ``derivative_vertices`` up to r = 12), ``phi_sweep.py`` (a swe
 early stop of the direct path against full solves), ``farkas.py`` (what the Farkas
 certificate of infeasibility decides and costs), ``distributed_sweep.py`` (the
 same grid on a Dask LocalCluster of two workers, recorded as "distributed" and shown on
-the book's "Sweeps on a cluster" page) and ``book_build.py`` (the
+the book's "Sweeps on a cluster" page), ``peer_yalmip.py`` (YALMIP + SeDuMi on GNU Octave
+against tsfuzzy, recorded as "peer"; skipped, with the reason, where the peer is not
+installed) and ``book_build.py`` (the
 ``-W -n`` book build and the nbval suite, in that same clone). Each prints its figures as
 it finishes. Uncommitted changes of the working tree are not measured (the script says
-so when there are some).
+so when there are some). Files a study writes besides its figures (its ``OUTPUTS``,
+paths under ``benchmarks/``) are copied back from the clone.
 
 The record (layout in ``results.py``) holds the commit, the date, the machine, the
 versions of Python and of the main packages, the load average, and one record per
@@ -60,6 +63,7 @@ STUDIES = (("sweep", "sweep"),
            ("early_stop", "early_stop"),
            ("farkas", "farkas"),
            ("distributed", "distributed_sweep"),
+           ("peer", "peer_yalmip"),
            ("book_build", "book_build"))
 NAMES = tuple(name for name, _ in STUDIES)
 PACKAGES = ("numpy", "scipy", "cvxpy", "clarabel", "jupyter-book", "nbval", "tsfuzzy")
@@ -172,6 +176,12 @@ def main() -> None:
         raise SystemExit(f"the studies failed (exit {proc.returncode}); the clone is kept "
                          f"in {tmp}")
     shutil.copy(tmp / "results.json", args.out)
+    for name, script in STUDIES:
+        for rel in getattr(importlib.import_module(script), "OUTPUTS", ()) \
+                if name in names else ():
+            if (checkout / "benchmarks" / rel).is_file():
+                shutil.copy(checkout / "benchmarks" / rel, HERE / rel)
+                print(f"copied benchmarks/{rel} from the clone", flush=True)
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"all benchmarks in {time.perf_counter() - start:.0f} s; record written to "
           f"{args.out}")

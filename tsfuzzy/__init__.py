@@ -88,6 +88,7 @@ __all__ = [
     "results",
     "search",
     "simulation",
+    "study",
     "symmetric_vertex_count",
     "verdicts",
 ]

@@ -3,6 +3,10 @@
 * :func:`evaluate_blocks` and :func:`evaluate_local_blocks` re-evaluate, with numpy, the
   very LMI blocks a design posed (chapter 4's eq-theo-suff and the baselines; Theorem 3's
   eq-theo-suff, eq-omega1, eq-qii / eq-qij, eq-xiuq and eq-lyapqf of chapter 5);
+* :func:`check_answer` certifies another solver's answer to a global condition both
+  ways, with the same two checks as a design (the blocks at its variables; the Farkas
+  check of its multipliers), so that a verdict of YALMIP + SeDuMi, say, is a certified
+  fact too;
 * :func:`gain_form_margins` evaluates Theorem 3's conditions written with ``K``, ``L``
   and ``P`` only, so that matrices printed in a paper can be checked as well;
 * :func:`check_decrease` samples the decrease that a global design promises,
@@ -29,11 +33,21 @@ from . import methods as _methods
 from .doa import level_set
 from .models import TSModel, blend, check_model
 from .polytope import derivative_vertices
-from .results import AuditResult, DecreaseCheck, Design
+from .results import (
+    FEASIBLE,
+    INFEASIBLE,
+    MARGIN_TOL,
+    UNDECIDED,
+    AnswerCheck,
+    AuditResult,
+    DecreaseCheck,
+    Design,
+)
 from .simulation import AlgebraicLoopError, Gains, closed_loop_field
 
 __all__ = [
     "audit",
+    "check_answer",
     "check_decrease",
     "evaluate_blocks",
     "evaluate_local_blocks",
@@ -89,6 +103,165 @@ def evaluate_blocks(method: str, model: TSModel, variables: dict[str, np.ndarray
     data.update(vertices=vertices, phi=phi)
     blocks = _certify.evaluate(spec, variables, data, model.r, model.n, model.m)
     return blocks[method]
+
+
+def _answer_variables(spec: _methods.Method, variables: Any, r: int, n: int,
+                      m: int) -> dict[str, np.ndarray]:
+    """``variables`` checked against the condition's decision variables (stacked)."""
+    if not isinstance(variables, dict):
+        raise TypeError(f"variables must be a dict of arrays, got "
+                        f"{type(variables).__name__}")
+    specs = spec.variables(r, n, m)
+    shapes: dict[str, tuple] = {}
+    for v in specs:
+        shapes[v.name] = (v.shape if v.index is None
+                          else (shapes.get(v.name, (0,))[0] + 1, *v.shape))
+    missing = sorted(set(shapes) - set(variables))
+    extra = sorted(set(variables) - set(shapes))
+    if missing or extra:
+        raise ValueError(f"variables of {spec.name!r} must have the keys "
+                         f"{sorted(shapes)}; missing {missing}, unexpected {extra}")
+    out = {}
+    for name, shape in shapes.items():
+        try:
+            value = np.asarray(variables[name], dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"variables[{name!r}] must be a real array") from None
+        if value.shape != shape:
+            raise ValueError(f"variables[{name!r}] must have shape {shape}, got "
+                             f"{value.shape}")
+        out[name] = value
+    return out
+
+
+def check_answer(method: str, model: TSModel, variables: dict | None = None,
+                 multipliers: Sequence[ArrayLike] | None = None, *,
+                 alpha: float | None = None, vertices: ArrayLike | None = None,
+                 phi: ArrayLike | None = None,
+                 margin_tol: float = MARGIN_TOL) -> AnswerCheck:
+    """Certify another solver's answer to a global condition, both ways.
+
+    The answer of any solver (YALMIP + SeDuMi on the Benchmarks page) is decided by the
+    same numpy certificates as a design's: **feasible** when the blocks of
+    :func:`evaluate_blocks`, re-evaluated at ``variables``, all have their largest
+    eigenvalue ``< -margin_tol`` and the gains can be recovered (the slack ``R`` is
+    invertible); **infeasible** when ``multipliers``, one per block, pass the Farkas
+    check of ``tsfuzzy._certify`` (projected onto the certificate's equations and proven
+    positive definite); **undecided** otherwise. The solver's status is not an input.
+
+    The multipliers are those of the bounded form every design solves (minimise ``t``
+    with every block ``G_k <= t I`` and every decision entry in ``[-1, 1]``): at
+    ``t* = 0`` the dual values of the block constraints form a Farkas certificate.
+
+    Parameters
+    ----------
+    method : {"quadratic", "nullsum", "global", "global-noL"}
+    model : TSModel
+        ``r`` rules, ``n`` states, ``m`` inputs.
+    variables : dict, optional
+        The decision variables as in ``Design.variables``: stacked families (``"T"``
+        (r, n, n), ``"S"`` (r, m, n), ``"U"`` (r, m, n), ``"M"`` (r, m, n)) and single
+        matrices (``"R"`` (n, n), ``"Y"`` (n, n), ``"X"`` (n, n)), the keys of the
+        method's variables exactly.
+    multipliers : sequence of (s_k, s_k) array_like, optional
+        The dual multiplier of every block, in the order of :func:`evaluate_blocks`.
+    alpha : float, optional
+        Required for the fuzzy-Lyapunov methods.
+    vertices : (p, r) array_like, optional
+        Required for ``"global"`` and ``"global-noL"``.
+    phi : (r,) array_like, optional
+        Required for ``"nullsum"``.
+    margin_tol : float, optional
+        The acceptance margin (> 0), as in the designs.
+
+    Returns
+    -------
+    AnswerCheck
+
+    Raises
+    ------
+    TypeError
+        If ``variables`` is not a dict of real arrays or ``multipliers`` not a sequence.
+    ValueError
+        If ``method`` is unknown, an input its method needs is missing, ``variables``
+        has other keys or shapes than the method's, or ``multipliers`` has not one
+        square block per block of the condition.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> d = tsf.design_global(model, 0.04, 1.0)
+    >>> c = tsf.certificates.check_answer("global", model, d.variables, alpha=0.04,
+    ...                                   vertices=d.vertices)
+    >>> c.verdict, bool(abs(c.margin - d.margin) < 1e-12)
+    ('feasible', True)
+    """
+    spec = _methods.get(method, _methods.REGION_METHODS)
+    model = check_model(model)
+    r, n, m = model.r, model.n, model.m
+    margin_tol = _validation.positive_scalar("margin_tol", margin_tol)
+    if spec.name != "quadratic":
+        if alpha is None:
+            raise ValueError(f"alpha is required for {spec.name!r}")
+        alpha = _validation.positive_scalar("alpha", alpha)
+    if spec.name in ("global", "global-noL"):
+        if vertices is None:
+            raise ValueError(f"vertices are required for {spec.name!r}")
+        vertices = _validation.real_array("vertices", vertices, ndim=2)
+        if vertices.shape[1] != r:
+            raise ValueError(f"vertices must have shape (p, {r}), got {vertices.shape}")
+    if spec.name == "nullsum":
+        if phi is None:
+            raise ValueError("phi is required for 'nullsum'")
+        phi = _validation.bound_vector("phi", phi, r, nonnegative=True)
+    data = _methods.model_data(model, alpha if spec.name != "quadratic" else None)
+    data.update(vertices=vertices, phi=phi)
+    coef = _certify.Coefficients.of_method(spec, data, r, n, m)
+    nb = len(coef.sizes)
+    if multipliers is not None:
+        if isinstance(multipliers, (str, bytes, dict)) or not hasattr(multipliers,
+                                                                      "__len__"):
+            raise TypeError(f"multipliers must be a sequence of {nb} square arrays, "
+                            f"got {type(multipliers).__name__}")
+        mult = []
+        for k, (Z, s) in enumerate(zip(multipliers, coef.sizes)):
+            Z = _validation.real_array(f"multipliers[{k}]", Z, ndim=2)
+            if Z.shape != (s, s):
+                raise ValueError(f"multipliers[{k}] (block {coef.labels[k]}) must have "
+                                 f"shape {(s, s)}, got {Z.shape}")
+            mult.append(Z)
+        if len(multipliers) != nb:
+            raise ValueError(f"multipliers must hold one matrix per block ({nb}), got "
+                             f"{len(multipliers)}")
+        multipliers = mult
+    margin, block_margins = float("nan"), {}
+    message = "no variables were given"
+    if variables is not None:
+        values = _answer_variables(spec, variables, r, n, m)
+        block_margins, fam = _certify.family_margins(spec, values, data, r, n, m)
+        ok, margin, message = _certify.accept(spec, block_margins, fam,
+                                              margin_tol=margin_tol, tol=margin_tol,
+                                              status="not used")
+        message = message.replace(" with solver status not used", "")
+        if ok:
+            try:
+                spec.recover(values, r, n, m)
+            except np.linalg.LinAlgError:
+                ok, message = False, ("the slack matrix is singular: no gains can be "
+                                      "recovered")
+        if ok:
+            return AnswerCheck(FEASIBLE, margin, block_margins, None, "", nb)
+    if multipliers is None:
+        return AnswerCheck(UNDECIDED, margin, block_margins, None,
+                           f"undecided: {message}; no multipliers were given", nb)
+    cert = _certify.farkas(coef, multipliers)
+    if cert.certified:
+        return AnswerCheck(INFEASIBLE, margin, block_margins, cert,
+                           "certified infeasible: the multipliers pass the Farkas check",
+                           nb)
+    return AnswerCheck(UNDECIDED, margin, block_margins, cert,
+                       f"undecided: {message}; no Farkas certificate ({cert.message})", nb)
 
 
 def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alpha: float,

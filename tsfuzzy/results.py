@@ -2,8 +2,9 @@
 
 :class:`Design` (Theorem 2 of chapter 4 and the baselines), :class:`LocalDesign` (Theorem 3
 of chapter 5), :class:`DecreaseCheck` (the sampled decrease of eq-der-lyap-fuzzy-new-cl)
-and :class:`AuditResult` (chapter 6's audit of a local design, with the points where a
-check fails), and the tolerances of the book's acceptance rule.
+:class:`AuditResult` (chapter 6's audit of a local design, with the points where a
+check fails), :class:`AnswerCheck` (another solver's answer to a global condition,
+certified both ways), and the tolerances of the book's acceptance rule.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ __all__ = [
     "INFEASIBLE",
     "MARGIN_TOL",
     "UNDECIDED",
+    "AnswerCheck",
     "AuditResult",
     "DecreaseCheck",
     "Design",
@@ -132,6 +134,58 @@ class FarkasCertificate:
     def n_dependencies(self) -> int:
         """The result vocabulary's name of ``dependencies`` (a count)."""
         return self.dependencies
+
+
+@dataclass(frozen=True, eq=False)
+class AnswerCheck:
+    """Outcome of :func:`tsfuzzy.certificates.check_answer`: another solver's answer to
+    one of the global conditions, certified by the book's two numpy certificates.
+
+    Attributes
+    ----------
+    verdict : {"feasible", "infeasible", "undecided"}
+        ``"feasible"``: the blocks re-evaluated with numpy at the given variables pass
+        the acceptance rule (every largest eigenvalue ``< -margin_tol``) and the gains
+        can be recovered; ``"infeasible"``: the given multipliers pass the Farkas check;
+        ``"undecided"``: neither. The other solver's own status plays no part.
+    margin : float
+        Largest eigenvalue over every block at the variables (``nan`` without them).
+    block_margins : dict of str to float
+        Every block's largest eigenvalue, by label (empty without variables).
+    infeasibility : FarkasCertificate or None
+        The Farkas check of the multipliers (None when the answer is feasible or no
+        multipliers were given).
+    message : str
+        Why the answer is not feasible (``""`` if it is).
+    n_blocks : int
+        Number of blocks of the condition.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> model = tsf.examples.stabilization_example(10.0, 2.0)
+    >>> d = tsf.design_quadratic(model)
+    >>> Z = [Z for _, Z in d.infeasibility.multipliers]
+    >>> tsf.certificates.check_answer("quadratic", model, multipliers=Z).verdict
+    'infeasible'
+    """
+
+    verdict: str
+    margin: float
+    block_margins: dict = field(repr=False)
+    infeasibility: FarkasCertificate | None
+    message: str
+    n_blocks: int
+
+    @property
+    def feasible(self) -> bool:
+        """``verdict == "feasible"``."""
+        return self.verdict == FEASIBLE
+
+    @property
+    def ok(self) -> bool:
+        """The result vocabulary's pass/fail: ``feasible``."""
+        return self.feasible
 
 
 @dataclass(frozen=True, eq=False)
