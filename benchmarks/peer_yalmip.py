@@ -10,9 +10,10 @@ SeDuMi, and measures in one run:
   constraints and YALMIP's own work inside ``optimize``), SeDuMi's solve time, and our
   wall time and Clarabel's (re-solves through the compiled problem; the first design
   of each method, which compiles it, is timed apart);
-* **r = 6, n = 6**: Theorem 2 with L on the seeded random model of ``scaling.py``'s
-  generator (seed 12345, m = 1): the same four times; ours for the first design (which
-  assembles the problem) and for re-solves on further models of the same size;
+* **r = 6, n = 6**: Theorem 2 with L on the six seeded random models ``scaling.py``
+  designs at that size (seed 12345, m = 1; ``scaling.replayed_models``): the same four
+  times; ours for the first design (which assembles the problem) and for the re-solves
+  of the other five;
 * **the verdicts**: the peer's answers (decision variables and the dual multiplier of
   every block) are certified by tsfuzzy's numpy checks
   (:func:`tsfuzzy.certificates.check_answer`), never by YALMIP's status, and compared
@@ -304,7 +305,7 @@ def _peer_times(answers: list[dict]) -> dict:
             "pose_ms": 1e3 * float(np.mean([a["pose_s"] for a in answers]))}
 
 
-def run(points: int = 400, big_resolves: int = 3) -> dict:
+def run(points: int = 400, big_resolves: int = 5) -> dict:
     """Run the study; a record with ``"skipped"`` and the reason if the peer is absent."""
     peer = find_peer()
     if isinstance(peer, str):
@@ -330,21 +331,26 @@ def run(points: int = 400, big_resolves: int = 3) -> dict:
             slow, _ = solve_peer(peer, problems[1:1 + SLOW_DESIGNS], ismembc=False)
             row["without_ismembc"] = {"designs": len(slow), **_peer_times(slow)}
 
-    # r = 6, n = 6: Theorem 2 with L
-    rng = np.random.default_rng(BIG["seed"])
-    models = [scaling.random_model(BIG["r"], BIG["n"], BIG["m"], rng)
-              for _ in range(1 + big_resolves)]
+    # r = 6, n = 6: Theorem 2 with L on the very models scaling.py designs
+    models = scaling.replayed_models(BIG["r"], BIG["n"], resolves=big_resolves,
+                                     seed=BIG["seed"], m=BIG["m"])
     big_problems = [problem("global", mdl) for mdl in models]
     big_answers, big_proc = solve_peer(peer, big_problems)
     big_designs, big_mine = _timed_ours(big_problems)
-    big_peer = _peer_times(big_answers)
+    big_peer = _peer_times(big_answers[1:])  # the same designs as our re-solves
     blocks = scaling.lmi_size(BIG["r"], BIG["n"], BIG["m"])
     big = {**BIG, **blocks, **big_mine, **big_peer, **big_proc,
            "designs": len(big_problems),
            "ratio_sedumi_over_ours": big_peer["sedumi_ms"] / big_mine["wall_ms"],
-           "ratio_sedumi_over_ours_first": big_peer["sedumi_ms"]
+           "ratio_sedumi_over_ours_first": 1e3 * big_answers[0]["sedumi_s"]
            / big_mine["first_design_ms"],
-           "verdicts": _compare(big_problems, big_answers, big_designs)}
+           "verdicts": _compare(big_problems, big_answers, big_designs),
+           "models": [{"peer": certify(p, ans).verdict, "ours": d.verdict,
+                       "yalmip_build_s": ans["pose_s"] + ans["yalmip_s"],
+                       "sedumi_s": ans["sedumi_s"], "wall_s": d.wall_time,
+                       "clarabel_s": d.solve_time, "yalmip_problem": ans["problem"]}
+                      for p, ans, d in zip(big_problems, big_answers, big_designs,
+                                           strict=True)]}
 
     # the frontier points of the verdict test
     fpoints, fproblems = frontier_problems()
@@ -403,7 +409,7 @@ def report(res: dict) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=400, help="(a, b) grid points")
-    parser.add_argument("--big-resolves", type=int, default=3,
+    parser.add_argument("--big-resolves", type=int, default=5,
                         help="further r = 6, n = 6 models after the first")
     args = parser.parse_args()
     report(run(args.points, args.big_resolves))

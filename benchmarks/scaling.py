@@ -65,6 +65,24 @@ def random_model(r: int, n: int, m: int, rng: np.random.Generator,
             return tsf.TSModel(A, B)
 
 
+def replayed_models(r: int, n: int, resolves: int = 5, seed: int = 12345,
+                    m: int = 1) -> list[tsf.TSModel]:
+    """The ``1 + resolves`` models that :func:`run` designs at size ``(r, n)``.
+
+    ``run`` draws every size's models from one generator, smallest size first; this
+    replays those draws up to ``(r, n)`` (assuming, as in the recorded runs, that no
+    smaller size was skipped), so that another study can pose exactly these problems.
+    """
+    rng = np.random.default_rng(seed)
+    for rr, nn in sorted(((a, b) for a in RULES for b in STATES),
+                         key=lambda rn: lmi_size(rn[0], rn[1], m)["entries"]):
+        models = [random_model(rr, nn, m, rng) for _ in range(1 + resolves)]
+        if (rr, nn) == (r, n):
+            return models
+    raise ValueError(f"(r, n) = {(r, n)} is not a size of scaling.py "
+                     f"(r in {RULES}, n in {STATES})")
+
+
 def lmi_size(r: int, n: int, m: int) -> dict:
     """Blocks, their total dimension and entries, decision variables of Theorem 2."""
     p = tsf.symmetric_vertex_count(r)

@@ -115,3 +115,15 @@ def test_the_export_round_trips_the_model(tmp_path):
     assert np.array_equal(got["A"][:, :, 0], model.A[0])  # Octave's A(:, :, 1)
     assert np.array_equal(got["B"][:, :, 1], model.B[1])
     assert np.array_equal(got["vertices"], p["vertices"])
+
+
+def test_the_replayed_models_are_scaling_pys_draws():
+    scaling = importlib.import_module("scaling")
+    rng = np.random.default_rng(12345)
+    first = scaling.random_model(2, 2, 1, rng)  # run() starts with the smallest size
+    replayed = scaling.replayed_models(2, 2)
+    assert len(replayed) == 6
+    assert np.array_equal(replayed[0].A, first.A)
+    assert np.array_equal(replayed[0].B, first.B)
+    with pytest.raises(ValueError, match="not a size of scaling.py"):
+        scaling.replayed_models(7, 2)
