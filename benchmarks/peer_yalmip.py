@@ -37,7 +37,9 @@ path, and YALMIP and SeDuMi run unchanged: ``peer/compat/version.m`` (YALMIP rea
 slow fallback; YALMIP's own comment advises Octave users to call ``ismember``). A few
 designs are solved without the second too, so that what it changes is on record.
 
-Run:  .venv/bin/python benchmarks/peer_yalmip.py [--points N]
+Run:  .venv/bin/python benchmarks/peer_yalmip.py [--points N] [--big-resolves K] [--check]
+
+``--check`` only says whether the peer is found (and why not), with its versions.
 """
 
 from __future__ import annotations
@@ -411,7 +413,18 @@ def main() -> None:
     parser.add_argument("--points", type=int, default=400, help="(a, b) grid points")
     parser.add_argument("--big-resolves", type=int, default=5,
                         help="further r = 6, n = 6 models after the first")
+    parser.add_argument("--check", action="store_true",
+                        help="only say whether the peer is found, and its versions")
     args = parser.parse_args()
+    if args.check:
+        peer = find_peer()
+        if isinstance(peer, str):
+            raise SystemExit(f"peer not available: {peer}")
+        v = peer_versions(peer)
+        print(f"peer found: Octave {v['octave']}, YALMIP {v['yalmip']} "
+              f"({v['yalmip_commit'][:10]}), SeDuMi {v['sedumi']} "
+              f"({v['sedumi_commit'][:10]})")
+        return
     report(run(args.points, args.big_resolves))
 
 

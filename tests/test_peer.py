@@ -127,3 +127,15 @@ def test_the_replayed_models_are_scaling_pys_draws():
     assert np.array_equal(replayed[0].B, first.B)
     with pytest.raises(ValueError, match="not a size of scaling.py"):
         scaling.replayed_models(7, 2)
+
+
+def test_check_says_what_is_missing():
+    import os
+    import subprocess
+
+    env = {**os.environ, "TSFUZZY_OCTAVE": "no-such-octave-here"}
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "peer_yalmip.py"),
+                          "--check"], env=env, capture_output=True, text=True,
+                         check=False)
+    assert out.returncode != 0
+    assert "peer not available: GNU Octave not found" in out.stderr
