@@ -273,10 +273,14 @@ def load_frontier(path: Path = FRONTIER_FILE) -> list[dict]:
 
 # -- the study --------------------------------------------------------------------------
 
-def _compare(problems: list[dict], answers: list[dict], designs: list) -> dict:
+def _peer_verdicts(problems: list[dict], answers: list[dict]) -> list[str]:
+    """The certified verdict of every peer answer (:func:`certify`), once."""
+    return [certify(p, ans).verdict for p, ans in zip(problems, answers, strict=True)]
+
+
+def _compare(peer_verdicts: list[str], answers: list[dict], designs: list) -> dict:
     """Verdict counts on both sides and how many points agree."""
-    pairs = [(certify(p, ans).verdict, d.verdict)
-             for p, ans, d in zip(problems, answers, designs, strict=True)]
+    pairs = [(v, d.verdict) for v, d in zip(peer_verdicts, designs, strict=True)]
     verdicts = tsf.results.DESIGN_VERDICTS
     return {"peer": {v: sum(a == v for a, _ in pairs) for v in verdicts},
             "ours": {v: sum(b == v for _, b in pairs) for v in verdicts},
@@ -309,6 +313,9 @@ def _peer_times(answers: list[dict]) -> dict:
 
 def run(points: int = 400, big_resolves: int = 5) -> dict:
     """Run the study; a record with ``"skipped"`` and the reason if the peer is absent."""
+    if points < 4 or big_resolves < 1:
+        raise ValueError(f"points must be >= 4 and big_resolves >= 1 (the first design "
+                         f"is timed apart), got {points} and {big_resolves}")
     peer = find_peer()
     if isinstance(peer, str):
         return {"skipped": True, "reason": peer}
@@ -327,7 +334,8 @@ def run(points: int = 400, big_resolves: int = 5) -> dict:
         row = {**mine, **peer_t, **proc,
                "ratio_peer_over_ours": peer_t["peer_total_ms"] / mine["wall_ms"],
                "ratio_sedumi_over_clarabel": peer_t["sedumi_ms"] / mine["clarabel_ms"],
-               "verdicts": _compare(problems, answers, designs)}
+               "verdicts": _compare(_peer_verdicts(problems, answers), answers,
+                                    designs)}
         methods[method] = row
         if method == "global":  # a few designs without the ismembc stand-in
             slow, _ = solve_peer(peer, problems[1:1 + SLOW_DESIGNS], ismembc=False)
@@ -341,17 +349,18 @@ def run(points: int = 400, big_resolves: int = 5) -> dict:
     big_designs, big_mine = _timed_ours(big_problems)
     big_peer = _peer_times(big_answers[1:])  # the same designs as our re-solves
     blocks = scaling.lmi_size(BIG["r"], BIG["n"], BIG["m"])
+    big_verdicts = _peer_verdicts(big_problems, big_answers)
     big = {**BIG, **blocks, **big_mine, **big_peer, **big_proc,
            "designs": len(big_problems),
            "ratio_sedumi_over_ours": big_peer["sedumi_ms"] / big_mine["wall_ms"],
            "ratio_sedumi_over_ours_first": 1e3 * big_answers[0]["sedumi_s"]
            / big_mine["first_design_ms"],
-           "verdicts": _compare(big_problems, big_answers, big_designs),
-           "models": [{"peer": certify(p, ans).verdict, "ours": d.verdict,
+           "verdicts": _compare(big_verdicts, big_answers, big_designs),
+           "models": [{"peer": v, "ours": d.verdict,
                        "yalmip_build_s": ans["pose_s"] + ans["yalmip_s"],
                        "sedumi_s": ans["sedumi_s"], "wall_s": d.wall_time,
                        "clarabel_s": d.solve_time, "yalmip_problem": ans["problem"]}
-                      for p, ans, d in zip(big_problems, big_answers, big_designs,
+                      for v, ans, d in zip(big_verdicts, big_answers, big_designs,
                                            strict=True)]}
 
     # the frontier points of the verdict test
@@ -359,10 +368,11 @@ def run(points: int = 400, big_resolves: int = 5) -> dict:
     fanswers, _ = solve_peer(peer, fproblems)
     save_frontier(fpoints, fanswers, FRONTIER_FILE)
     fdesigns = [ours(p) for p in fproblems]
-    frontier = {**_compare(fproblems, fanswers, fdesigns),
-                "points_list": [{**q, "peer": certify(p, ans).verdict, "ours": d.verdict}
-                                for q, p, ans, d in zip(fpoints, fproblems, fanswers,
-                                                        fdesigns, strict=True)]}
+    fverdicts = _peer_verdicts(fproblems, fanswers)
+    frontier = {**_compare(fverdicts, fanswers, fdesigns),
+                "points_list": [{**q, "peer": v, "ours": d.verdict}
+                                for q, v, d in zip(fpoints, fverdicts, fdesigns,
+                                                   strict=True)]}
     return {"skipped": False, "versions": versions, "alpha": ALPHA, "phi": PHI,
             "grid_points": len(grid), "methods": methods, "big": big,
             "frontier": frontier,

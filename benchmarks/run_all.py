@@ -176,9 +176,8 @@ def main() -> None:
         raise SystemExit(f"the studies failed (exit {proc.returncode}); the clone is kept "
                          f"in {tmp}")
     shutil.copy(tmp / "results.json", args.out)
-    for name, script in STUDIES:
-        for rel in getattr(importlib.import_module(script), "OUTPUTS", ()) \
-                if name in names else ():
+    for script in (script for name, script in STUDIES if name in names):
+        for rel in getattr(importlib.import_module(script), "OUTPUTS", ()):
             if (checkout / "benchmarks" / rel).is_file():
                 shutil.copy(checkout / "benchmarks" / rel, HERE / rel)
                 print(f"copied benchmarks/{rel} from the clone", flush=True)

@@ -65,6 +65,12 @@ def random_model(r: int, n: int, m: int, rng: np.random.Generator,
             return tsf.TSModel(A, B)
 
 
+def sizes(m: int = 1) -> list[tuple[int, int]]:
+    """Every ``(r, n)`` of the study, from the smallest problem to the largest."""
+    return sorted(((r, n) for r in RULES for n in STATES),
+                  key=lambda rn: lmi_size(rn[0], rn[1], m)["entries"])
+
+
 def replayed_models(r: int, n: int, resolves: int = 5, seed: int = 12345,
                     m: int = 1) -> list[tsf.TSModel]:
     """The ``1 + resolves`` models that :func:`run` designs at size ``(r, n)``.
@@ -74,8 +80,7 @@ def replayed_models(r: int, n: int, resolves: int = 5, seed: int = 12345,
     smaller size was skipped), so that another study can pose exactly these problems.
     """
     rng = np.random.default_rng(seed)
-    for rr, nn in sorted(((a, b) for a in RULES for b in STATES),
-                         key=lambda rn: lmi_size(rn[0], rn[1], m)["entries"]):
+    for rr, nn in sizes(m):
         models = [random_model(rr, nn, m, rng) for _ in range(1 + resolves)]
         if (rr, nn) == (r, n):
             return models
@@ -120,8 +125,7 @@ def run(resolves: int = 5, max_compile: float = 90.0, budget: float = 240.0,
         seed: int = 12345) -> dict:
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
-    combos = sorted(((r, n) for r in RULES for n in STATES),
-                    key=lambda rn: lmi_size(rn[0], rn[1], 1)["entries"])
+    combos = sizes(1)
     rows, rate = [], None  # seconds of compilation per block entry, of the last size run
     for r, n in combos:
         size = lmi_size(r, n, 1)

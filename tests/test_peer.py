@@ -102,6 +102,8 @@ def test_the_skipped_study_says_why(monkeypatch):
     monkeypatch.setenv("TSFUZZY_OCTAVE", "no-such-octave-here")
     res = peer_yalmip.run(points=4)
     assert res["skipped"] and "GNU Octave not found" in res["reason"]
+    with pytest.raises(ValueError, match="big_resolves >= 1"):
+        peer_yalmip.run(points=4, big_resolves=0)
 
 
 def test_the_export_round_trips_the_model(tmp_path):

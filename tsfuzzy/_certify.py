@@ -69,7 +69,7 @@ verdict is "undecided", never "infeasible".
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy import sparse
@@ -164,16 +164,18 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
 
 
 def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *,
-           margin_tol: float, tol: float, status: str) -> tuple[bool, float, str]:
+           margin_tol: float, tol: float,
+           status: str | None = None) -> tuple[bool, float, str]:
     """The acceptance rule of the book: ``(feasible, margin, message)``.
 
     A block of a *strict* family (chapter 4's eq-theo-suff, the baselines, the strict
     part of Theorem 3) must have its largest eigenvalue ``< -margin_tol``; a block of
     any other family (Theorem 3's eq-omega1, eq-qii / eq-qij, eq-xiuq, eq-lyapqf) must
     have it ``<= tol``. ``margin`` is the largest eigenvalue over the strict families;
-    ``message`` says which block fails ("" if none). The solver's ``status`` is only
-    quoted.
+    ``message`` says which block fails ("" if none). The solver's ``status``, when
+    given, is only quoted.
     """
+    quoted = f" with solver status {status}" if status is not None else ""
     strict = [f for f in family_margins if f in method.strict]
     margin = max(family_margins[f] for f in strict)
 
@@ -186,13 +188,44 @@ def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *
              if f not in method.strict and family_margins[f] > tol]
     if not margin < -margin_tol:
         return False, margin, (f"not certified feasible: the largest LMI eigenvalue is "
-                               f"{margin:.3g} (block {worst}) with solver status {status}; "
+                               f"{margin:.3g} (block {worst}){quoted}; "
                                f"feasibility needs < {-margin_tol:g}")
     if loose:
         return False, margin, ("not certified feasible: " + ", ".join(
             f"{f} margin {family_margins[f]:.3g}" for f in loose)
-            + f" > tol = {tol:g} (solver status {status})")
+            + f" > tol = {tol:g}" + (f" (solver status {status})" if quoted else ""))
     return True, margin, ""
+
+
+class Primal(NamedTuple):
+    """What :func:`primal` finds of a point: the margins, the verdict rule's answer, the
+    gains."""
+
+    block_margins: dict
+    family_margins: dict
+    feasible: bool
+    margin: float
+    message: str
+    #: ``(K, L, P)`` recovered from the point, or None if the slack matrix is singular
+    gains: tuple | None
+
+
+def primal(method: _methods.Method, values: dict, data: dict, r: int, n: int, m: int, *,
+           margin_tol: float, tol: float, status: str | None = None,
+           coefficients: Coefficients | None = None) -> Primal:
+    """The feasible half of a verdict: the blocks at ``values`` (:func:`family_margins`)
+    under the acceptance rule (:func:`accept`), and the gains recovered from them; a
+    singular slack matrix (no gains) is not feasible, however negative the blocks."""
+    blocks, families = family_margins(method, values, data, r, n, m, coefficients)
+    ok, margin, message = accept(method, blocks, families, margin_tol=margin_tol,
+                                 tol=tol, status=status)
+    try:
+        gains = method.recover(values, r, n, m)
+    except np.linalg.LinAlgError:
+        gains = None
+        ok, message = False, ("the returned slack matrix is singular: no gains can be "
+                              "recovered")
+    return Primal(blocks, families, ok, margin, message, gains)
 
 
 class Affine:

@@ -224,33 +224,23 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
                                                                       "__len__"):
             raise TypeError(f"multipliers must be a sequence of {nb} square arrays, "
                             f"got {type(multipliers).__name__}")
-        mult = []
-        for k, (Z, s) in enumerate(zip(multipliers, coef.sizes)):
-            Z = _validation.real_array(f"multipliers[{k}]", Z, ndim=2)
-            if Z.shape != (s, s):
-                raise ValueError(f"multipliers[{k}] (block {coef.labels[k]}) must have "
-                                 f"shape {(s, s)}, got {Z.shape}")
-            mult.append(Z)
         if len(multipliers) != nb:
             raise ValueError(f"multipliers must hold one matrix per block ({nb}), got "
                              f"{len(multipliers)}")
-        multipliers = mult
+        multipliers = [_validation.real_array(f"multipliers[{k}]", Z, ndim=2)
+                       for k, Z in enumerate(multipliers)]
+        for k, (Z, s) in enumerate(zip(multipliers, coef.sizes, strict=True)):
+            if Z.shape != (s, s):
+                raise ValueError(f"multipliers[{k}] (block {coef.labels[k]}) must have "
+                                 f"shape {(s, s)}, got {Z.shape}")
     margin, block_margins = float("nan"), {}
     message = "no variables were given"
     if variables is not None:
         values = _answer_variables(spec, variables, r, n, m)
-        block_margins, fam = _certify.family_margins(spec, values, data, r, n, m)
-        ok, margin, message = _certify.accept(spec, block_margins, fam,
-                                              margin_tol=margin_tol, tol=margin_tol,
-                                              status="not used")
-        message = message.replace(" with solver status not used", "")
-        if ok:
-            try:
-                spec.recover(values, r, n, m)
-            except np.linalg.LinAlgError:
-                ok, message = False, ("the slack matrix is singular: no gains can be "
-                                      "recovered")
-        if ok:
+        found = _certify.primal(spec, values, data, r, n, m, margin_tol=margin_tol,
+                                tol=margin_tol, coefficients=coef)
+        margin, block_margins, message = found.margin, found.block_margins, found.message
+        if found.feasible:
             return AnswerCheck(FEASIBLE, margin, block_margins, None, "", nb)
     if multipliers is None:
         return AnswerCheck(UNDECIDED, margin, block_margins, None,

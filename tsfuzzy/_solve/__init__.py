@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._certify import Coefficients, accept, family_margins, farkas
+from .._certify import Coefficients, farkas, primal
 from ..results import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
 from .cache import CacheInfo, LRUCache
 from .clarabel import EARLY_STOP_RES, STOPPED_EARLY, early_stop_rule, run_clarabel
@@ -187,18 +187,15 @@ def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
             and form.congruence is None:  # a sweep's map serves both checks
         coef = prob.coefficients(form.data)
     if raw.values is not None:
-        out.block_margins, out.family_margins = family_margins(method, raw.values,
-                                                               form.data, r, n, m, coef)
-        ok, out.margin, message = accept(method, out.block_margins, out.family_margins,
-                                         margin_tol=margin_tol, tol=tol, status=raw.status)
-        try:
-            out.K, out.L, out.P = method.recover(raw.values, r, n, m)
-        except np.linalg.LinAlgError:
+        found = primal(method, raw.values, form.data, r, n, m, margin_tol=margin_tol,
+                       tol=tol, status=raw.status, coefficients=coef)
+        out.block_margins, out.family_margins = found.block_margins, found.family_margins
+        out.margin, out.message = found.margin, found.message
+        if found.gains is not None:
+            out.K, out.L, out.P = found.gains
+        else:
             out.L = nan_g.copy()
-            ok, message = False, ("the returned slack matrix is singular: no gains can be "
-                                  "recovered")
-        out.message = message
-        if ok:
+        if found.feasible:
             out.verdict = FEASIBLE
     if not out.feasible and farkas_check and form.objective == "bounded":
         _infeasibility(out, form, raw.duals, coef)
