@@ -60,8 +60,10 @@ format: venv
 benchmarks: venv
 	$(VPY) benchmarks/run_all.py
 
-# The random-model study of chapter 9 (studies/run_study.py): a clean clone of HEAD, on
-# a two-worker Dask LocalCluster; resumes an interrupted run at the same commit.
+# The model study of chapter 9 (studies/run_study.py): a clean clone of HEAD, on a
+# two-worker Dask LocalCluster; resumes an interrupted run at the same commit.
+# STUDY_ARGS="--population plants" runs the second population (its own table and
+# record), "--slice-only" only the speed-up slice (added to the record as "speedup").
 study: venv
 	$(VPY) studies/run_study.py $(STUDY_ARGS)
 

@@ -1,37 +1,61 @@
-"""The random-model study of chapter 9, in a clean checkout of HEAD; recorded in studies/.
+"""The model study of chapter 9, in a clean checkout of HEAD; recorded in studies/.
 
 ``make study`` (or ``.venv/bin/python studies/run_study.py``) clones the repository's
 last commit into a temporary directory, so that only committed files take part, and
 runs there with the running Python environment (nothing is downloaded) and the clone's
 own ``tsfuzzy`` first on ``PYTHONPATH``, as ``make benchmarks`` does:
 
-1. **the speed-up**: a slice of the study (``--slice`` models of each size) serially in
-   this process, then on a fresh one-worker Dask ``LocalCluster`` (a serial run in a
-   worker's environment: Dask starts its workers with one BLAS thread, where this
-   process lets OpenBLAS use every core), then on a fresh two-worker ``LocalCluster``;
-   the three wall times, and whether every verdict of the serial and the two-worker runs
-   agrees;
+1. **the speed-up**: a slice of the study (``--slice`` models of each size, 18 by
+   default) serially in this process, then on a fresh one-worker Dask ``LocalCluster``
+   (a serial run in a worker's environment: Dask starts its workers with one BLAS
+   thread, where this process lets OpenBLAS use every core), then on a fresh two-worker
+   ``LocalCluster``; the three wall times, the load average along each run, every
+   worker's resident size through the run, and whether every verdict of the serial and
+   the two-worker runs agrees. On a cluster, :func:`tsfuzzy.study.run_study` hands each
+   worker every model of one size at a time, so that each structure is compiled by one
+   worker;
 2. **the study**: every model of :class:`tsfuzzy.study.StudyConfig` (``--models-per-size``
    of each size) on a two-worker ``LocalCluster``, with a progress bar. Each finished
-   model's rows are appended to ``studies/random_models.partial.csv`` in this working
-   tree, so that an interrupted run, started again at the same commit, resumes there and
-   redoes no finished model (``--fresh`` starts over);
-3. **the record**: the table, sorted, as ``studies/random_models.csv.gz``
-   (:data:`tsfuzzy.study.COLUMNS`), and ``studies/record.json``: commit, date, machine,
-   versions and load, the configuration, the timings, the workers' resident sizes at two
-   points of the run, and :func:`tsfuzzy.study.summarize` of the table. No path of the
-   machine is recorded.
+   model's rows are appended to ``studies/<table>.partial.csv`` in this working tree, so
+   that an interrupted run, started again at the same commit, resumes there and redoes
+   no finished model (``--fresh`` starts over);
+3. **the record**: the table, sorted, as ``studies/<table>.csv.gz``
+   (:data:`tsfuzzy.study.COLUMNS`), and the population's record: commit, date, machine,
+   versions and load, the population and the configuration, the timings, the workers'
+   resident sizes along the run, and :func:`tsfuzzy.study.summarize` of the table. No
+   path of the machine is recorded.
+
+Two populations (``--population``), each with its own table and record side by side:
+
+* ``random`` (default): :func:`tsfuzzy.examples.random_model`, r = 2, 3, 4, 112 models
+  of each size (2016); ``studies/random_models.csv.gz`` and ``studies/record.json``
+  (what chapter 9 reads);
+* ``plants``: the sector models of :func:`tsfuzzy.examples.random_plant`, r = 2, 4, 8
+  (p = 1, 2, 3 premise variables), 56 models of each size (1008);
+  ``studies/plant_models.csv.gz`` and ``studies/plant_record.json``.
+
+Both have n = 2, 3, 4 and m = 1, 2, and the grid and searches of
+:class:`tsfuzzy.study.StudyConfig` (``alpha`` in {0.04, 0.1, 1}, ``phi`` in {0.1, 1,
+10}); each record names its ``population`` and holds its whole configuration.
+
+``--slice-only`` runs step 1 alone and adds it to the population's record as its
+``speedup`` section (with its own commit, date, machine and load), leaving the table,
+the summary and the rest of the record as they are (a population without a record gets
+one that holds only this section); ``--skip-one-worker`` leaves out the one-worker run.
 
 ``--memory-only`` measures, in the same kind of clean clone, whether a worker's resident
 size grows with the number of models at a fixed size: one fresh process runs
 ``--memory-models`` models of the largest size one after the other and reads its
-resident size after each; the record's ``memory_growth`` (added to the existing
-``studies/record.json``) gives it after the first quarter and after all of them. The
-study's own ``memory`` figures mix that growth with the growth from larger problems
-(the sizes run in order, the largest last) and from the cache of compiled problems
-filling up (one entry per method and size).
+resident size after each; the record's ``memory_growth`` (added to the population's
+existing record) gives it after the first quarter and after all of them. The study's
+own ``memory`` figures mix that growth with the growth from larger problems and from
+the cache of compiled problems filling up, which is bounded in bytes (256 MiB by
+default, ``TSFUZZY_PROBLEM_CACHE_MB`` in the environment, which the workers inherit:
+:func:`tsfuzzy.set_problem_cache_limits`).
 
-Run:  .venv/bin/python studies/run_study.py [--models-per-size N] [--slice K] [--fresh]
+Run:  .venv/bin/python studies/run_study.py [--population P] [--models-per-size N]
+          [--slice K] [--fresh]
+      .venv/bin/python studies/run_study.py --slice-only [--population P] [--slice K]
       .venv/bin/python studies/run_study.py --memory-only [--memory-models N]
 """
 
@@ -45,8 +69,10 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
+from typing import Self
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "benchmarks"))
@@ -54,11 +80,60 @@ sys.path.insert(0, str(HERE.parent / "benchmarks"))
 import book_build
 import run_all
 
-PARTIAL = "random_models.partial.csv"
-PARTIAL_META = "random_models.partial.json"
-TABLE = "random_models.csv.gz"
-RECORD = "record.json"
+#: population -> (the stem of its table's files, its record)
+FILES = {"random": ("random_models", "record.json"),
+         "plants": ("plant_models", "plant_record.json")}
+#: population -> the sizes of its configuration and its models of each size
+POPULATIONS = {"random": {"rules": (2, 3, 4), "models_per_size": 112},
+               "plants": {"rules": (2, 4, 8), "models_per_size": 56}}
 SCHEMA = 1
+
+
+def files(population: str) -> tuple[str, str, str, str]:
+    """``(partial table, its metadata, table, record)``: file names in studies/."""
+    stem, record = FILES[population]
+    return f"{stem}.partial.csv", f"{stem}.partial.json", f"{stem}.csv.gz", record
+
+
+def config(population: str, models_per_size: int | None = None):
+    """The population's study configuration (its own models per size by default)."""
+    from tsfuzzy import study
+
+    spec = dict(POPULATIONS[population])
+    if models_per_size is not None:
+        spec["models_per_size"] = models_per_size
+    return study.StudyConfig(population=population, **spec)
+
+
+class LoadSampler:
+    """The 1-minute load average every ``every`` seconds while in a ``with`` block."""
+
+    def __init__(self, every: float = 10.0) -> None:
+        self.every, self.samples = every, []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while True:
+            self.samples.append(os.getloadavg()[0])
+            if self._stop.wait(self.every):
+                return
+
+    def __enter__(self) -> Self:
+        self.start = _load()
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.end = _load()
+
+    def summary(self) -> dict:
+        return {"at_start": self.start, "at_end": self.end,
+                "one_minute_mean": round(sum(self.samples) / len(self.samples), 2),
+                "one_minute_max": round(max(self.samples), 2),
+                "samples": len(self.samples)}
 
 
 def _load() -> list[float]:
@@ -84,18 +159,25 @@ def _json_safe(value):
 
 def _memory(processes: list[dict]) -> dict:
     """Per worker, the median resident size over its first and its last quarter of
-    models (in completion order): flat if the two agree."""
+    models (in completion order): flat if the two agree; the largest after a model, the
+    process's peak (``VmHWM``) and the cache of compiled problems at the end."""
     by_pid: dict = {}
     for p in sorted(processes, key=lambda p: p["order"]):
-        by_pid.setdefault(p["pid"], []).append(p["rss_mb"])
+        by_pid.setdefault(p["pid"], []).append(p)
     workers = []
-    for i, rss in enumerate(by_pid.values()):
+    for i, procs in enumerate(by_pid.values()):
+        rss = [p["rss_mb"] for p in procs]
+        peak = [p.get("rss_peak_mb", math.nan) for p in procs]
         q = max(1, len(rss) // 4)
         first, last = sorted(rss[:q]), sorted(rss[-q:])
         workers.append({"worker": i, "models": len(rss),
                         "rss_mb_first_quarter": first[len(first) // 2],
                         "rss_mb_last_quarter": last[len(last) // 2],
-                        "rss_mb_max": max(rss)})
+                        "rss_mb_max": max(rss),
+                        "rss_peak_mb": max(peak) if all(map(math.isfinite, peak))
+                        else None,
+                        "cache_mb_max": max(p.get("cache_mb", math.nan) for p in procs),
+                        "cache_mb_last": procs[-1].get("cache_mb")})
     return {"workers": workers}
 
 
@@ -110,12 +192,11 @@ def _sorted(rows: list[dict], methods: tuple) -> list[dict]:
     return sorted(rows, key=key)
 
 
-def memory_growth(n_models: int) -> dict:
+def memory_growth(cfg, n_models: int) -> dict:
     """Resident size of this process along ``n_models`` models of the largest size."""
     import tsfuzzy
     from tsfuzzy import study
 
-    cfg = study.StudyConfig(models_per_size=n_models)
     size = cfg.sizes[-1]
     rss = []
     t0 = time.perf_counter()
@@ -131,6 +212,45 @@ def memory_growth(n_models: int) -> dict:
             "compiled_problems_cached": cache.size, "load_average_after": _load()}
 
 
+def speedup(cfg, k: int, workers: int, one_worker: bool = True) -> dict:
+    """The slice of ``k`` models of each size serially, on one worker and on
+    ``workers``: wall times, load, memory, and whether the verdicts agree."""
+    from tsfuzzy import study
+
+    tasks = [t for t in cfg.tasks() if t[0] < cfg.first_seed + k]
+    tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-slice-"))
+    runs, loads = {}, {}
+    plan = [("serial", "serial", 1)]
+    plan += [("one_worker", "local-cluster", 1)] if one_worker else []
+    plan += [("cluster", "local-cluster", workers)]
+    for name, executor, n in plan:
+        where = "in this process" if executor == "serial" else \
+            f"on a LocalCluster of {n} worker{'s' * (n > 1)}"
+        print(f"=== speed-up slice: {len(tasks)} models {where}", flush=True)
+        with LoadSampler() as load:
+            runs[name] = study.run_study(cfg, tmp / f"{name}.csv", executor=executor,
+                                         n_workers=n, resume=False, tasks=tasks)
+        loads[name] = load.summary()
+        print(f"    {runs[name].wall_s:.1f} s, load {loads[name]}", flush=True)
+    shutil.rmtree(tmp, ignore_errors=True)
+    serial, cluster = runs["serial"], runs["cluster"]
+    vs, vc = _verdicts(serial.rows), _verdicts(cluster.rows)
+    differ = sorted(str(k) for k in vs if vs[k] != vc.get(k))
+    out = {"slice_models_per_size": k, "slice_models": len(tasks), "workers": workers,
+           "slice_serial_s": serial.wall_s, "slice_cluster_s": cluster.wall_s,
+           "slice_speedup": serial.wall_s / cluster.wall_s}
+    if one_worker:
+        out["slice_one_worker_s"] = runs["one_worker"].wall_s
+        out["slice_speedup_over_one_worker"] = runs["one_worker"].wall_s / cluster.wall_s
+    out.update({"slice_verdicts_compared": len(vs), "slice_verdicts_differ": differ[:20],
+                "slice_models_run": {name: len(run.processes)
+                                     for name, run in runs.items()},
+                "load_average": loads,
+                "memory": {name: _memory(run.processes) for name, run in runs.items()}})
+    print(f"    speed-up {out['slice_speedup']:.2f}", flush=True)
+    return out
+
+
 def run_here(args: argparse.Namespace) -> None:
     """Run in this checkout (a clean clone); write the outputs to ``args.out``."""
     import tsfuzzy
@@ -140,130 +260,136 @@ def run_here(args: argparse.Namespace) -> None:
     if not Path(tsfuzzy.__file__).resolve().is_relative_to(repo):
         raise SystemExit("the checkout's tsfuzzy is not the one imported")
     out = Path(args.out)
-    if args.memory_only:
-        record = json.loads((out / RECORD).read_text())
-        growth = memory_growth(args.memory_models)
-        growth["commit"] = run_all._git("rev-parse", "HEAD", cwd=repo)
-        growth["date"] = run_all._now()
-        record["memory_growth"] = growth
-        (out / RECORD).write_text(json.dumps(_json_safe(record), indent=1) + "\n")
-        print(json.dumps(growth))
+    partial_name, meta_name, table_name, record_name = files(args.population)
+    cfg = config(args.population, args.models_per_size)
+    if args.memory_only or args.slice_only:
+        path = out / record_name
+        record = json.loads(path.read_text()) if path.exists() else \
+            {"schema": SCHEMA, "population": args.population}
+        if args.memory_only:
+            section = "memory_growth"
+            found = memory_growth(cfg, args.memory_models)
+        else:
+            section = "speedup"
+            run = run_all.machine()
+            found = {"run": run, "config": cfg.as_dict(),
+                     **speedup(cfg, args.slice, args.workers, not args.skip_one_worker)}
+        found["commit"] = run_all._git("rev-parse", "HEAD", cwd=repo)
+        found["date"] = run_all._now()
+        record.setdefault("population", args.population)
+        record[section] = found
+        path.write_text(json.dumps(_json_safe(record), indent=1) + "\n")
+        print(json.dumps(_json_safe(found)))
         return
-    cfg = study.StudyConfig(models_per_size=args.models_per_size)
     run = run_all.machine()
     run["load_average_at_start"] = _load()
     commit = run["commit"]
     started = time.perf_counter()
 
     # 1. the speed-up, on a slice
-    slice_tasks = [t for t in cfg.tasks() if t[0] < cfg.first_seed + args.slice]
-    tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-slice-"))
-    print(f"=== speed-up slice: {len(slice_tasks)} models, serially", flush=True)
-    serial = study.run_study(cfg, tmp / "serial.csv", executor="serial", resume=False,
-                             tasks=slice_tasks)
-    print(f"    {serial.wall_s:.1f} s", flush=True)
-    print("=== the same slice on a LocalCluster of 1 worker", flush=True)
-    one = study.run_study(cfg, tmp / "one.csv", executor="local-cluster", n_workers=1,
-                          resume=False, tasks=slice_tasks)
-    print(f"    {one.wall_s:.1f} s", flush=True)
-    print(f"=== the same slice on a LocalCluster of {args.workers} workers", flush=True)
-    cluster = study.run_study(cfg, tmp / "cluster.csv", executor="local-cluster",
-                              n_workers=args.workers, resume=False, tasks=slice_tasks)
-    print(f"    {cluster.wall_s:.1f} s: speed-up {serial.wall_s / cluster.wall_s:.2f}",
-          flush=True)
-    vs, vc = _verdicts(serial.rows), _verdicts(cluster.rows)
-    differ = sorted(str(k) for k in vs if vs[k] != vc.get(k))
+    fast = speedup(cfg, args.slice, args.workers, not args.skip_one_worker)
 
     # 2. the study, resumable
-    partial, meta = out / PARTIAL, out / PARTIAL_META
+    partial, meta = out / partial_name, out / meta_name
     if partial.exists() and not args.fresh:
         previous = json.loads(meta.read_text()) if meta.exists() else {}
         if previous.get("commit") != commit or previous.get("config") != cfg.as_dict():
-            raise SystemExit(f"studies/{PARTIAL} is from another commit or configuration;"
-                             f" run with --fresh to start over")
-        print(f"=== resuming studies/{PARTIAL}", flush=True)
+            raise SystemExit(f"studies/{partial_name} is from another commit or "
+                             f"configuration; run with --fresh to start over")
+        print(f"=== resuming studies/{partial_name}", flush=True)
     else:
         partial.unlink(missing_ok=True)
     meta.write_text(json.dumps({"commit": commit, "config": cfg.as_dict()}) + "\n")
     load_before = _load()
-    print(f"=== the study: {cfg.n_models} models on a LocalCluster of {args.workers} "
-          f"workers", flush=True)
-    full = study.run_study(cfg, partial, executor="local-cluster", n_workers=args.workers,
-                           resume=True)
+    print(f"=== the study ({args.population}): {cfg.n_models} models on a LocalCluster "
+          f"of {args.workers} workers", flush=True)
+    with LoadSampler(60.0) as load:
+        full = study.run_study(cfg, partial, executor="local-cluster",
+                               n_workers=args.workers, resume=True)
     print(f"    {full.wall_s:.0f} s for {cfg.n_models - full.n_resumed} models "
           f"({full.n_resumed} resumed)", flush=True)
 
     rows = _sorted(full.rows, cfg.methods)
-    study.write_rows(out / TABLE, rows)
+    study.write_rows(out / table_name, rows)
     summary = study.summarize(rows, cfg)
     run["load_average_at_end"] = _load()
     record = {
         "schema": SCHEMA, "run": run, "script": "studies/run_study.py",
-        "config": cfg.as_dict(),
+        "population": args.population, "config": cfg.as_dict(),
         "timing": {
             "total_s": time.perf_counter() - started,
             "study_s": full.wall_s, "study_models_run": cfg.n_models - full.n_resumed,
             "study_models_resumed": full.n_resumed, "workers": args.workers,
             "load_average_before_study": load_before,
-            "slice_models": len(slice_tasks), "slice_serial_s": serial.wall_s,
-            "slice_cluster_s": cluster.wall_s,
-            "slice_speedup": serial.wall_s / cluster.wall_s,
-            "slice_one_worker_s": one.wall_s,
-            "slice_speedup_over_one_worker": one.wall_s / cluster.wall_s,
-            "slice_verdicts_compared": len(vs), "slice_verdicts_differ": differ[:20],
+            "load_average_along_study": load.summary(),
+            **{k: v for k, v in fast.items() if k not in ("memory", "load_average")},
+            "slice_load_average": fast["load_average"],
         },
+        "slice_memory": fast["memory"],
         "memory": _memory(full.processes),
         "summary": summary,
     }
-    (out / RECORD).write_text(json.dumps(_json_safe(record), indent=1) + "\n")
-    shutil.rmtree(tmp, ignore_errors=True)
+    (out / record_name).write_text(json.dumps(_json_safe(record), indent=1) + "\n")
     print(json.dumps({k: summary[k] for k in ("n_models", "n_rows", "n_undecided",
                                                "share_undecided", "closed_loop_failed")}))
-    print(json.dumps(record["timing"]))
-    print(json.dumps(record["memory"]))
+    print(json.dumps(_json_safe(record["timing"])))
+    print(json.dumps(_json_safe(record["memory"])))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--models-per-size", type=int, default=112,
-                        help="models of each (r, n, m); 18 sizes (default 112: 2016)")
-    parser.add_argument("--slice", type=int, default=6,
-                        help="models of each size in the speed-up slice (default 6)")
+    parser.add_argument("--population", choices=tuple(FILES), default="random",
+                        help="which models (default random); each population has its "
+                             "own table and record in studies/")
+    parser.add_argument("--models-per-size", type=int, default=None,
+                        help="models of each (r, n, m); 18 sizes (default: 112 for "
+                             "random, 2016 models; 56 for plants, 1008)")
+    parser.add_argument("--slice", type=int, default=18,
+                        help="models of each size in the speed-up slice (default 18)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--fresh", action="store_true",
-                        help="start over instead of resuming studies/" + PARTIAL)
+                        help="start over instead of resuming the partial table")
+    parser.add_argument("--slice-only", action="store_true",
+                        help="run only the speed-up slice and add it to the population's "
+                             "record as its speedup section (the table is not touched)")
+    parser.add_argument("--skip-one-worker", action="store_true",
+                        help="leave the one-worker run out of the speed-up slice")
     parser.add_argument("--memory-only", action="store_true",
                         help="measure a worker's resident size along many models of one "
-                             "size and add it to studies/record.json")
+                             "size and add it to the population's record")
     parser.add_argument("--memory-models", type=int, default=80)
     parser.add_argument("--in-checkout", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.slice_only and args.memory_only:
+        parser.error("--slice-only and --memory-only are two runs: pass one")
     if args.in_checkout:
         run_here(args)
         return
+    partial_name, meta_name, table_name, record_name = files(args.population)
     if run_all._git("status", "--porcelain", "--untracked-files=no"):
         print("note: the working tree has uncommitted changes; they are not measured "
               "(the study runs on a clean clone of HEAD)", flush=True)
     checkout, commit = book_build.clone("HEAD")
     print(f"clean clone of {commit[:10]}", flush=True)
     cmd = [sys.executable, "studies/run_study.py", "--in-checkout", "--out", str(HERE),
-           "--models-per-size", str(args.models_per_size), "--slice", str(args.slice),
+           "--population", args.population, "--slice", str(args.slice),
            "--workers", str(args.workers), "--memory-models", str(args.memory_models)]
-    cmd += ["--fresh"] if args.fresh else []
-    cmd += ["--memory-only"] if args.memory_only else []
+    cmd += ["--models-per-size", str(args.models_per_size)] if args.models_per_size else []
+    for flag in ("fresh", "slice_only", "skip_one_worker", "memory_only"):
+        cmd += ["--" + flag.replace("_", "-")] if getattr(args, flag) else []
     proc = subprocess.run(cmd, cwd=checkout, env=book_build.environment(checkout),
                           stdin=subprocess.DEVNULL, check=False)
     shutil.rmtree(checkout.parent, ignore_errors=True)
     if proc.returncode:
-        raise SystemExit(f"the study failed (exit {proc.returncode}); finished models are "
-                         f"kept in studies/{PARTIAL}: run again to resume")
-    if args.memory_only:
-        print(f"studies/{RECORD} updated")
+        raise SystemExit(f"the run failed (exit {proc.returncode}); finished models of a "
+                         f"study are kept in studies/{partial_name}: run again to resume")
+    if args.memory_only or args.slice_only:
+        print(f"studies/{record_name} updated")
         return
-    (HERE / PARTIAL).unlink(missing_ok=True)
-    (HERE / PARTIAL_META).unlink(missing_ok=True)
-    print(f"studies/{TABLE} and studies/{RECORD} written")
+    (HERE / partial_name).unlink(missing_ok=True)
+    (HERE / meta_name).unlink(missing_ok=True)
+    print(f"studies/{table_name} and studies/{record_name} written")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,12 @@ A :class:`~distributed.LocalCluster` with two worker processes (one thread each,
   and the standard library's pickle would not) and :func:`tsfuzzy.search.best_alpha` give
   the serial answers.
 
+* :func:`tsfuzzy.study.run_study` on its own two-worker LocalCluster hands each worker
+  whole sizes: every model runs exactly once, with the serial run's verdicts, and a
+  size is split between the two workers at most once (at the end, when one of them has
+  run out), so that the workers together compile at most one size's structures more
+  than the serial run; on the client of another cluster it gives the serial verdicts;
+
 * a cluster that speaks TLS only (``distributed.Security.temporary()``: certificates
   generated for this run) runs a sweep for a client holding them, the secure set-up
   that the book's page "Sweeps on a cluster" recommends.
@@ -26,7 +32,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import regions, search
+from tsfuzzy import regions, search, study
 
 distributed = pytest.importorskip(
     "distributed",
@@ -99,6 +105,48 @@ def test_best_alpha_on_the_cluster_is_the_serial_search(client):
     np.testing.assert_array_equal(dist.b_max, serial.b_max)
     assert (dist.alpha, dist.best_b_max) == (serial.alpha, serial.best_b_max)
     assert dist.certified and serial.certified
+
+
+def test_the_study_hands_each_worker_whole_sizes(tmp_path):
+    cfg = study.StudyConfig(rules=(2, 3), states=(2,), inputs=(1, 2), models_per_size=4,
+                            alphas=(0.1,), phis=(1.0,))
+    tasks = cfg.tasks()
+    tsf.clear_problem_cache()
+    serial = study.run_study(cfg, tmp_path / "serial.csv", executor="serial",
+                             progress=False)
+    structures = tsf.problem_cache_info().misses  # each compiled once, serially
+    # the study's own LocalCluster of two workers (no work stealing)
+    run = study.run_study(cfg, tmp_path / "cluster.csv", executor="local-cluster",
+                          n_workers=2, progress=False)
+    # every model exactly once, whole, and written
+    assert sorted(p["model"] for p in run.processes) == sorted(tasks)
+    assert run.n_models == len(tasks) and len(run.rows) == len(tasks) * cfg.rows_per_model
+    assert len(study.read_rows(tmp_path / "cluster.csv")) == len(run.rows)
+    # with the serial run's verdicts
+    assert {study.row_key(r): r["verdict"] for r in run.rows} == \
+        {study.row_key(r): r["verdict"] for r in serial.rows}
+    # both workers took part, each size on one of them, but for at most one split at
+    # the end (a worker that ran out takes half of what the other has left)
+    pairs = {(p["pid"], p["model"][1:]) for p in run.processes}
+    assert len({pid for pid, _ in pairs}) == 2
+    assert len(cfg.sizes) <= len(pairs) <= len(cfg.sizes) + 1
+    # so each structure was compiled once, on one worker, but a split one on both
+    compiled = {}
+    for p in run.processes:
+        compiled[p["pid"]] = max(compiled.get(p["pid"], 0), p["compiled"])
+    total = sum(compiled.values())
+    assert structures <= total <= structures + structures // len(cfg.sizes)
+
+
+def test_the_study_runs_on_a_client_of_any_cluster(client, tmp_path):
+    cfg = study.StudyConfig(rules=(2,), states=(2,), inputs=(1, 2), models_per_size=2,
+                            alphas=(0.1,), phis=(1.0,))
+    serial = study.run_study(cfg, tmp_path / "serial.csv", executor="serial",
+                             progress=False)
+    run = study.run_study(cfg, tmp_path / "cluster.csv", executor=client, progress=False)
+    assert sorted(p["model"] for p in run.processes) == sorted(cfg.tasks())
+    assert {study.row_key(r): r["verdict"] for r in run.rows} == \
+        {study.row_key(r): r["verdict"] for r in serial.rows}
 
 
 def test_a_tls_cluster_runs_a_sweep_for_a_client_with_its_certificates():

@@ -89,7 +89,24 @@ def test_default_config_is_the_issue_study():
     assert {n for _, n, _ in cfg.sizes} == {2, 3, 4}
     assert {m for _, _, m in cfg.sizes} == {1, 2}
     assert cfg.methods == tsf.methods.REGION_METHODS
+    assert 0.04 in cfg.alphas  # the paper's alpha
     assert len(cfg.tasks()) == len(set(cfg.tasks())) == cfg.n_models
+
+
+def test_tasks_are_grouped_by_size_the_largest_first():
+    cfg = StudyConfig(models_per_size=5)
+    tasks = cfg.tasks()[::-1]  # any order
+    groups = study._groups(tasks)
+    # every task exactly once, one group per size, each group one size only
+    assert sorted(t for g in groups for t in g) == sorted(tasks)
+    assert len(groups) == len(cfg.sizes)
+    assert all(len({t[1:] for t in g}) == 1 for g in groups)
+    assert groups[0][0][1:] == (4, 4, 2) and groups[-1][0][1:] == (2, 2, 1)
+    # a group's tasks keep their order; a smaller group of a large size goes later
+    assert [t[0] for t in groups[0]] == [4, 3, 2, 1, 0]
+    part = [t for t in tasks if t[1:] != (4, 4, 2) or t[0] == 0]
+    order = [g[0][1:] for g in study._groups(part)]
+    assert order.index((4, 4, 1)) < order.index((4, 4, 2)) < order.index((2, 2, 1))
 
 
 def test_run_study_checks_its_arguments(tmp_path):

@@ -60,6 +60,7 @@ from .designs import (
     design_global,
     design_quadratic,
     problem_cache_info,
+    set_problem_cache_limits,
 )
 from .local import design_local
 from .models import TSModel
@@ -103,6 +104,7 @@ __all__ = [
     "search",
     "sector",
     "sector_model",
+    "set_problem_cache_limits",
     "simulate_plant",
     "simulation",
     "specs",

@@ -80,6 +80,7 @@ __all__ = [
     "design_method",
     "design_quadratic",
     "problem_cache_info",
+    "set_problem_cache_limits",
 ]
 
 
@@ -117,10 +118,19 @@ def problem_cache_info() -> tuple:
     ``lower``/``upper``) after the first. The counts are those of this process since the
     last :func:`clear_problem_cache`.
 
+    The cache is bounded by entries (``maxsize``, 64) and by bytes (``maxbytes``, 256 MiB,
+    or ``TSFUZZY_PROBLEM_CACHE_MB`` MiB from the environment when tsfuzzy is imported);
+    past either bound the least recently used problems are dropped
+    (:func:`set_problem_cache_limits`).
+
     Returns
     -------
     CacheInfo
-        A named tuple ``(hits, misses, size, maxsize)``.
+        A named tuple ``(hits, misses, size, maxsize, nbytes, maxbytes, evictions)``:
+        ``nbytes`` the bytes the cached problems hold (every object they reach, arrays'
+        buffers included, each counted once; measured when a problem is stored and
+        again when it has built more), ``maxbytes`` the budget (None: no bound) and
+        ``evictions`` the problems dropped to keep within the bounds.
 
     Examples
     --------
@@ -133,6 +143,49 @@ def problem_cache_info() -> tuple:
     (2, 1, 1)
     """
     return _solve.cache_info()
+
+
+def set_problem_cache_limits(*, maxsize: int | None = None,
+                             maxbytes: int | None | str = "keep") -> None:
+    """Bound the cache of compiled problems of this process.
+
+    Parameters
+    ----------
+    maxsize : int, optional
+        At most this many compiled problems (>= 1); None keeps the current bound.
+    maxbytes : int, None or "keep", optional
+        At most this many bytes (>= 1) of compiled problems
+        (:func:`problem_cache_info`'s ``nbytes``); None removes the bound in bytes,
+        ``"keep"`` (default) keeps the current one. The default budget is 256 MiB,
+        or ``TSFUZZY_PROBLEM_CACHE_MB`` MiB when that environment variable is set as
+        tsfuzzy is imported (how the workers of a cluster get another budget).
+
+    The least recently used problems past the new bounds are dropped at once (never the
+    most recently used one); a dropped problem is compiled again when next needed.
+
+    Raises
+    ------
+    ValueError
+        If a bound is not an integer >= 1 (or None, or ``"keep"`` for ``maxbytes``).
+    TypeError
+        If ``maxbytes`` is another string than ``"keep"``.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> before = tsf.problem_cache_info()
+    >>> tsf.set_problem_cache_limits(maxbytes=64 * 2**20)
+    >>> tsf.problem_cache_info().maxbytes
+    67108864
+    >>> tsf.set_problem_cache_limits(maxsize=before.maxsize, maxbytes=before.maxbytes)
+    """
+    if maxsize is not None:
+        maxsize = _validation.integer("maxsize", maxsize, minimum=1)
+    if maxbytes is not None and not (isinstance(maxbytes, str) and maxbytes == "keep"):
+        if isinstance(maxbytes, str):
+            raise TypeError(f"maxbytes must be an integer, None or 'keep', got {maxbytes!r}")
+        maxbytes = _validation.integer("maxbytes", maxbytes, minimum=1)
+    _solve.set_cache_limits(maxsize, maxbytes)
 
 
 def _pose_and_solve(name: str, model: TSModel, data: dict, parameters: tuple[str, ...],

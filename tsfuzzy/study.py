@@ -17,8 +17,9 @@ loop with :func:`tsfuzzy.check_decrease`.
   starts.
 * :func:`model_rows` -- every row of one model (the unit of work of a worker).
 * :func:`run_study` -- every model, through any :class:`concurrent.futures.Executor`
-  (by default a Dask ``LocalCluster``), with a progress bar, appending each finished
-  model's rows to a CSV file and resuming from it.
+  or, by default, a Dask ``LocalCluster`` whose workers each take every model of one
+  size at a time (each structure is compiled by one worker), with a progress bar,
+  appending each finished model's rows to a CSV file and resuming from it.
 * :func:`read_rows`, :func:`write_rows` -- the tidy table (:data:`COLUMNS`).
 * :func:`summarize` -- the shares, counts and distributions the chapter shows.
 * :func:`strict_gains` -- model by model, where ``L`` certifies strictly more than
@@ -34,8 +35,9 @@ import gzip
 import io
 import math
 import os
+import sys
 import time
-from collections import Counter, defaultdict
+from collections import Counter, defaultdict, deque
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
@@ -130,7 +132,8 @@ class StudyConfig:
     methods : sequence of str
         Keys of :data:`tsfuzzy.methods.REGION_METHODS`.
     alphas, phis : sequence of float
-        The grid (> 0) of the fuzzy-Lyapunov designs.
+        The grid (> 0) of the fuzzy-Lyapunov designs; by default ``alpha`` in
+        {0.04 (the paper's), 0.1, 1} and ``phi`` in {0.1, 1, 10}.
     search_alpha : float
         The ``alpha`` of the searches of the largest ``phi``.
     search_bracket : (float, float)
@@ -159,7 +162,7 @@ class StudyConfig:
     >>> from tsfuzzy.study import StudyConfig
     >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=3)
     >>> cfg.n_models, len(cfg.tasks()), cfg.rows_per_model
-    (3, 3, 22)
+    (3, 3, 31)
     >>> StudyConfig(methods=("global", "cubic"))
     Traceback (most recent call last):
         ...
@@ -175,7 +178,7 @@ class StudyConfig:
     inputs: Sequence[int] = (1, 2)
     models_per_size: int = 112
     methods: Sequence[str] = methods.REGION_METHODS
-    alphas: Sequence[float] = (0.1, 1.0)
+    alphas: Sequence[float] = (0.04, 0.1, 1.0)
     phis: Sequence[float] = (0.1, 1.0, 10.0)
     search_alpha: float = 0.1
     search_bracket: tuple[float, float] = (0.01, 100.0)
@@ -329,7 +332,11 @@ def model_rows(config: StudyConfig, seed: int, r: int, n: int,
     rows : list of dict
         :attr:`StudyConfig.rows_per_model` rows with the keys of :data:`COLUMNS`.
     process : dict
-        ``pid``, ``rss_mb`` (resident size after the model) and ``wall_s``.
+        ``pid``, ``rss_mb`` (resident size after the model), ``rss_peak_mb`` (the
+        process's largest resident size so far, nan where the system does not say),
+        ``cache_mb`` and ``compiled`` (what the process's cache of compiled problems
+        holds, and the problems it has compiled so far: :func:`tsfuzzy.problem_cache_info`)
+        and ``wall_s``.
 
     Examples
     --------
@@ -371,7 +378,9 @@ def model_rows(config: StudyConfig, seed: int, r: int, n: int,
                          search_status=res.status, n_designs=res.n_designs,
                          n_undecided=res.n_undecided,
                          wall_time=time.perf_counter() - ts))
-    return rows, {"pid": os.getpid(), "rss_mb": _rss_mb(),
+    cache = designs.problem_cache_info()
+    return rows, {"pid": os.getpid(), "rss_mb": _rss_mb(), "rss_peak_mb": _rss_peak_mb(),
+                  "cache_mb": cache.nbytes / 2**20, "compiled": cache.misses,
                   "wall_s": time.perf_counter() - t0}
 
 
@@ -386,6 +395,19 @@ def _rss_mb() -> float:
         except ImportError:
             return math.nan
         return psutil.Process().memory_info().rss / 2**20
+
+
+def _rss_peak_mb() -> float:
+    """The largest resident size of this process so far in MiB (Linux's ``VmHWM``), or
+    nan."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return math.nan
 
 
 def _model_task(args: tuple) -> tuple[list[dict], dict]:
@@ -579,8 +601,10 @@ class StudyRun:
     wall_s : float
         Wall time of this call.
     processes : list of dict
-        Per model run now: ``pid``, ``rss_mb``, ``wall_s`` and ``order`` (completion
-        order), for the memory and load figures.
+        Per model run now: the facts of :func:`model_rows` (``pid``, ``rss_mb``,
+        ``rss_peak_mb``, ``cache_mb``, ``compiled``, ``wall_s``), ``model`` (its
+        ``(seed, r, n, m)``) and ``order`` (completion order), for the memory and load
+        figures.
 
     Examples
     --------
@@ -601,22 +625,108 @@ class StudyRun:
     processes: list[dict] = field(repr=False)
 
 
-def _local_cluster(n_workers: int) -> tuple[Executor, Callable[[], None]]:
+def _local_cluster(n_workers: int) -> tuple[Any, Callable[[], None]]:
     try:
+        import dask
         from dask.distributed import Client, LocalCluster
     except ImportError as err:  # pragma: no cover - the extra is pinned in requirements
         raise ImportError("the default executor is a Dask LocalCluster: install this "
                           "checkout's extra, pip install -e \".[distributed]\", or pass "
                           "executor=") from err
-    cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+    # no work stealing: a model stays on the worker it was pinned to (_run_pinned)
+    with dask.config.set({"distributed.scheduler.work-stealing": False}):
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
     client = Client(cluster)
+    client.wait_for_workers(n_workers)
 
     def close() -> None:
         client.close()
         cluster.close()
 
-    return client.get_executor(), close
+    return client, close
+
+
+def _dask_client(executor: Any) -> Any:
+    """``executor`` if it is a ``distributed.Client`` (then ``distributed`` is already
+    imported), else None."""
+    dist = sys.modules.get("distributed")
+    return executor if dist is not None and isinstance(executor, dist.Client) else None
+
+
+def _cost(r: int, n: int, m: int) -> float:
+    """A rough relative cost of one model of size ``(r, n, m)`` (the order in which
+    structures are handed out: the most expensive first)."""
+    return float(r * r * n * n * m)
+
+
+def _groups(tasks: Sequence[tuple[int, int, int, int]]) -> list[list[tuple]]:
+    """The tasks grouped by size ``(r, n, m)`` (one group per structure of every
+    method), the groups of the largest estimated cost first, each in its given order."""
+    groups: dict = {}
+    for t in tasks:
+        groups.setdefault(tuple(t[1:]), []).append(tuple(t))
+    order = sorted(groups, key=lambda size: -_cost(*size) * len(groups[size]))
+    return [groups[size] for size in order]
+
+
+def _run_pinned(client: Any, config: StudyConfig, pending: list,
+                keep: Callable[[list[dict], dict], None], depth: int = 2) -> None:
+    """Run ``pending`` on the Dask ``client``'s workers, one size to one worker.
+
+    Each worker is handed a whole group of ``_groups`` (every model of one size,
+    so every structure of that size is compiled by one worker only), its models
+    submitted to that worker (``workers=``) at most ``depth`` at a time, so that the
+    rows of each model arrive, and are written, as soon as it is finished. A worker that
+    runs out of groups takes the second half of the not yet submitted models of the
+    worker that has the most (compiling those structures a second time, only at the
+    end). The restrictions are loose: a model pinned to a worker that has left runs on
+    another; so can a model that the scheduler's work stealing moves, which the
+    LocalCluster of ``executor="local-cluster"`` turns off.
+    """
+    from distributed import as_completed as completed
+
+    workers = list(client.scheduler_info()["workers"])
+    if not workers:
+        client.wait_for_workers(1)
+        workers = list(client.scheduler_info()["workers"])
+    queue = deque(_groups(pending))
+    assigned: dict = {w: deque() for w in workers}
+    running = dict.fromkeys(workers, 0)
+    where: dict = {}
+    seq = completed()
+
+    def feed(w: str) -> None:
+        while running[w] < depth:
+            if not assigned[w]:
+                if queue:
+                    assigned[w].extend(queue.popleft())
+                else:
+                    donor = max(workers, key=lambda v: len(assigned[v]))
+                    moved = [assigned[donor].pop()
+                             for _ in range(len(assigned[donor]) // 2)]
+                    if not moved:
+                        return
+                    assigned[w].extend(reversed(moved))
+            fut = client.submit(_model_task, (config, assigned[w].popleft()),
+                                workers=[w], allow_other_workers=True, pure=False)
+            where[fut.key] = (w, fut)
+            running[w] += 1
+            seq.add(fut)
+
+    for w in workers:
+        feed(w)
+    try:
+        for fut in seq:
+            w, _ = where.pop(fut.key)
+            running[w] -= 1
+            if fut.status != "finished":
+                raise fut.exception()
+            keep(*fut.result())
+            feed(w)
+    finally:
+        for _, fut in where.values():  # an error or an interruption: stop the rest
+            fut.cancel()
 
 
 def run_study(config: StudyConfig, path: str | os.PathLike, *,
@@ -630,11 +740,15 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     config : StudyConfig
     path : path-like
         The CSV file (plain: it is appended to model by model).
-    executor : Executor or {"local-cluster", "serial"}, optional
+    executor : Executor, distributed.Client or {"local-cluster", "serial"}, optional
         Any :class:`concurrent.futures.Executor` (a process pool, a Dask client's
-        ``get_executor()``); ``"local-cluster"`` (default) starts a Dask
-        ``LocalCluster`` of ``n_workers`` single-threaded processes for the call and
-        closes it after; ``"serial"`` runs in this process.
+        ``get_executor()``), which takes the models one by one in the order of
+        ``tasks``; a Dask ``distributed.Client``, whose workers are each handed every
+        model of one size at a time (so that each compiles each structure
+        ``(method, r, n, m)`` once; the largest sizes first, and a worker that runs out
+        takes half of what another has left); ``"local-cluster"`` (default), the same on
+        a Dask ``LocalCluster`` of ``n_workers`` single-threaded processes started for
+        the call and closed after; ``"serial"`` runs in this process.
     n_workers : int, optional
         Workers of the local cluster.
     resume : bool, optional
@@ -674,9 +788,11 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     """
     if not isinstance(config, StudyConfig):
         raise TypeError(f"config must be a StudyConfig, got {type(config).__name__}")
-    if not (isinstance(executor, Executor) or executor in ("local-cluster", "serial")):
-        raise TypeError(f"executor must be a concurrent.futures.Executor, "
-                        f"'local-cluster' or 'serial', got {executor!r}")
+    client = _dask_client(executor)
+    if not (isinstance(executor, Executor) or client is not None
+            or (isinstance(executor, str) and executor in ("local-cluster", "serial"))):
+        raise TypeError(f"executor must be a concurrent.futures.Executor, a "
+                        f"distributed.Client, 'local-cluster' or 'serial', got {executor!r}")
     n_workers = integer("n_workers", n_workers, minimum=1)
     path = Path(path)
     todo = list(config.tasks() if tasks is None else tasks)
@@ -688,8 +804,8 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     pending = [t for t in todo if tuple(t) not in done]
     t0 = time.perf_counter()
     close = None
-    if executor == "local-cluster" and pending:
-        executor, close = _local_cluster(n_workers)
+    if isinstance(executor, str) and executor == "local-cluster" and pending:
+        client, close = _local_cluster(n_workers)
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -701,13 +817,16 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     def keep(new: list[dict], proc: dict) -> None:
         write_rows(path, new, append=True)
         rows.extend(new)
-        processes.append({**proc, "order": len(processes)})
+        processes.append({**proc, "model": _key(new[0]), "order": len(processes)})
         if bar is not None:
             bar.update(1)
 
     futures = []
     try:
-        if not isinstance(executor, Executor):
+        if client is not None and pending:
+            _run_pinned(client, config, pending, keep)
+            pending = []
+        elif not isinstance(executor, Executor):
             # "serial" (or nothing left to run): one model after the other, each written
             # as soon as it is finished
             for t in pending:

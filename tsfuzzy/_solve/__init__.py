@@ -23,7 +23,7 @@ One idea per module, the data flowing one way:
 ``logdet``          Theorem 3's log det form assembled with numpy, for Clarabel
 ``clarabel``        the one call into Clarabel of our own data, and its early stop
 ``problem``         :class:`Compiled`: the three paths of one formulation, the choice
-``cache``           the bounded LRU cache of compiled problems
+``cache``           the LRU cache of compiled problems, bounded by entries and bytes
 ``expressions``     a user's LMIs (cvxpy expressions) as blocks of coefficients
 ==================  =================================================================
 
@@ -53,6 +53,7 @@ caller: it becomes an :class:`Outcome` with status ``"solver_error"``, verdict
 
 from __future__ import annotations
 
+import os
 import warnings
 from dataclasses import dataclass, field
 
@@ -102,13 +103,40 @@ __all__ = [
     "compiled",
     "early_stop_rule",
     "run_clarabel",
+    "set_cache_limits",
     "solve_and_certify",
     "solve_bounded",
     "solver_name",
 ]
 
+#: The cache of compiled problems holds at most this many entries ...
 CACHE_SIZE = 64
-_cache = LRUCache(CACHE_SIZE)
+#: ... and at most this many bytes (:func:`tsfuzzy._solve.cache.nbytes` of its
+#: entries), unless the environment variable ``TSFUZZY_PROBLEM_CACHE_MB`` gives another
+#: budget in MiB when tsfuzzy is imported (a Dask worker inherits it from the process
+#: that starts the cluster); :func:`tsfuzzy.set_problem_cache_limits` changes both.
+#: 256 MiB holds every structure of several study sizes: the largest entries of the
+#: random-model study are about 13 MiB (Theorem 2 with L at r = n = 3, m = 2, on the
+#: fast path, whose cvxpy compilation it keeps); larger problems take the direct path,
+#: whose entries hold about 1 MiB.
+CACHE_BYTES = 256 * 2**20
+CACHE_BYTES_ENV = "TSFUZZY_PROBLEM_CACHE_MB"
+
+
+def _budget_from_environment() -> int:
+    text = os.environ.get(CACHE_BYTES_ENV, "").strip()
+    if not text:
+        return CACHE_BYTES
+    try:
+        mib = float(text)
+    except ValueError:
+        mib = float("nan")
+    if not mib > 0 or mib == float("inf"):
+        raise ValueError(f"{CACHE_BYTES_ENV} must be a number of MiB > 0, got {text!r}")
+    return int(mib * 2**20)
+
+
+_cache = LRUCache(CACHE_SIZE, _budget_from_environment())
 
 
 def compiled(form: Formulation) -> Compiled:
@@ -122,8 +150,16 @@ def clear_cache() -> None:
 
 
 def cache_info() -> CacheInfo:
-    """``(hits, misses, size, maxsize)`` of the cache of compiled problems."""
+    """``(hits, misses, size, maxsize, nbytes, maxbytes, evictions)`` of the cache of
+    compiled problems."""
     return _cache.info()
+
+
+def set_cache_limits(maxsize: int | None = None, maxbytes: int | None | str = "keep"
+                     ) -> None:
+    """Bound the cache of compiled problems (None: keep ``maxsize``; ``"keep"``: keep
+    ``maxbytes``, None for no bound in bytes); entries past the bounds are dropped."""
+    _cache.resize(maxsize, maxbytes)
 
 
 @dataclass

@@ -104,8 +104,15 @@ class Compiled:
         self._coef_requests = 0
         self._coef_map: CoefficientMap | None = None
         self._coef_map_failed = False
+        self._solves = 0
         if not self.auto_direct and self.logdet is None:
             self._cvxpy = CvxpyProblem(form, self.specs)
+
+    def stamp(self) -> tuple:
+        """What this problem has built so far (its parts built when first needed, and
+        its first solves, where cvxpy compiles): the cache of compiled problems measures
+        an entry again when its stamp changes."""
+        return (id(self._cvxpy), id(self.fast), id(self._coef_map), min(self._solves, 2))
 
     @property
     def cvxpy(self) -> CvxpyProblem:
@@ -218,6 +225,7 @@ class Compiled:
         path, fallback = self.choose_path(options)
         rho = options.early_stop_on(path) if early_stop == "auto" else early_stop
         with self.lock:
+            self._solves += 1
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
