@@ -31,6 +31,21 @@ def real_array(name: str, value: Any, ndim: int | None = None) -> np.ndarray:
     ndim : int, optional
         Required number of dimensions.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        # the common case, checked the same way without the dtype tests (speed: the
+        # closed-loop field calls this a dozen times per evaluation)
+        arr = value.copy()
+    else:
+        arr = _convert(name, value)
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimensions, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} has NaN or infinite entries")
+    return arr
+
+
+def _convert(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array (a copy), or a ``TypeError``/``ValueError`` naming it."""
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__}")
     try:
@@ -44,12 +59,7 @@ def real_array(name: str, value: Any, ndim: int | None = None) -> np.ndarray:
         raise TypeError(f"{name} must be real, got a complex array")
     if not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
         raise TypeError(f"{name} must be numeric, got dtype {arr.dtype}")
-    arr = arr.astype(float)
-    if ndim is not None and arr.ndim != ndim:
-        raise ValueError(f"{name} must have {ndim} dimensions, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} has NaN or infinite entries")
-    return arr
+    return arr.astype(float)
 
 
 def positive_scalar(name: str, value: Any) -> float:

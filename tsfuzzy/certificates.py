@@ -613,14 +613,20 @@ def check_decrease(design: Design, n_samples: int = 200, seed: int = 0,
     n_samples = _validation.integer("n_samples", n_samples)
     hs = _simplex_samples(r, n_samples, np.random.default_rng(seed))
     worst, min_p = -np.inf, np.inf
-    for h in hs:
-        Ph = np.tensordot(h, design.P, axes=1)
+    n = model.n
+    Lq, Pq = blend(H, design.L), blend(H, design.P)  # (q, m, n), (q, n, n)
+    # all samples at once, in chunks of at most about 2e6 numbers per (h, hdot) array
+    step = max(1, int(2e6 // max(1, len(H) * n * n)))
+    for start in range(0, len(hs), step):
+        h = hs[start:start + step]
+        Ph = blend(h, design.P)  # (S, n, n)
         min_p = min(min_p, float(np.linalg.eigvalsh(Ph).min()))
-        Ah, Bh, Kh = model.A_of(h), model.B_of(h), np.tensordot(h, design.K, axes=1)
-        for hd in H:
-            Acl = Ah + Bh @ (Kh + np.tensordot(hd, design.L, axes=1))
-            Q = Acl.T @ Ph + Ph @ Acl + np.tensordot(hd, design.P, axes=1)
-            worst = max(worst, float(np.linalg.eigvalsh(0.5 * (Q + Q.T)).max()))
+        Ah, Bh, Kh = blend(h, model.A), blend(h, model.B), blend(h, design.K)
+        Acl = Ah[:, None] + Bh[:, None] @ (Kh[:, None] + Lq[None])  # (S, q, n, n)
+        PhS = Ph[:, None]
+        Q = np.swapaxes(Acl, -1, -2) @ PhS + PhS @ Acl + Pq[None]
+        Q = 0.5 * (Q + np.swapaxes(Q, -1, -2))
+        worst = max(worst, float(np.linalg.eigvalsh(Q).max()))
     return DecreaseCheck(ok=bool(worst < 0 and min_p > 0), max_decrease=worst, min_P=min_p,
                          n_h=len(hs), n_hdot=len(H))
 

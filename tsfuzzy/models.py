@@ -57,7 +57,15 @@ def blend(weights: ArrayLike, stack: ArrayLike) -> np.ndarray:
     if w.ndim not in (1, 2) or X.ndim < 1 or w.shape[-1] != X.shape[0]:
         raise ValueError(f"weights must have shape (r,) or (N, r) with r = stack.shape[0] "
                          f"= {X.shape[0] if X.ndim else 0}, got shape {w.shape}")
-    return np.tensordot(w, X, axes=1)
+    return _combine(w, X)
+
+
+def _combine(w: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``np.tensordot(w, X, axes=1)`` for checked arrays, computed the same way (one
+    matrix product of ``w`` as rows with ``X`` flattened), without its overhead."""
+    lead = w.shape[:-1]
+    out = np.dot(w.reshape(-1, w.shape[-1]), X.reshape(X.shape[0], -1))
+    return out.reshape(lead + X.shape[1:])
 
 
 class TSModel:
@@ -278,7 +286,7 @@ class TSModel:
         -------
         (n, n) ndarray
         """
-        return np.tensordot(self.weights(h), self._A, axes=1)
+        return _combine(self.weights(h), self._A)
 
     def B_of(self, h: ArrayLike) -> np.ndarray:
         """Blend the input matrices: ``B(h) = sum_i h_i B_i``.
@@ -291,7 +299,7 @@ class TSModel:
         -------
         (n, m) ndarray
         """
-        return np.tensordot(self.weights(h), self._B, axes=1)
+        return _combine(self.weights(h), self._B)
 
     # -- state-dependent quantities -----------------------------------------------
     def state(self, x: ArrayLike) -> np.ndarray:

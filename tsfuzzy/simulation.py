@@ -176,7 +176,8 @@ def solve_loop(M: np.ndarray, rhs: np.ndarray, x: np.ndarray, has_l: bool) -> np
     """
     if not has_l:
         return rhs
-    cond = np.linalg.cond(M)
+    sv = np.linalg.svd(M, compute_uv=False)  # np.linalg.cond(M), without its overhead
+    cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
     if not np.isfinite(cond) or cond > COND_MAX:
         raise AlgebraicLoopError(
             f"the algebraic loop of the law u = [K(h) + L(hdot)] x is ill-posed at the "
@@ -186,13 +187,13 @@ def solve_loop(M: np.ndarray, rhs: np.ndarray, x: np.ndarray, has_l: bool) -> np
 
 
 def _loop(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray):
-    """``(M, rhs, h, G, Acl0)`` of the loop ``M hdot = rhs`` at state ``x``."""
+    """``(M, rhs, h, A(h), B(h), K(h))`` of the loop ``M hdot = rhs`` at state ``x``."""
     h = model.memberships(x)
     G = model.gradients(x)
     Ah, Bh = model.A_of(h), model.B_of(h)
     Kh = blend(h, K)
     M, rhs = loop_system(G, Ah @ x, Bh, Kh, L, x)
-    return M, rhs, h, G, Ah + Bh @ Kh
+    return M, rhs, h, Ah, Bh, Kh
 
 
 def loop_matrix(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
@@ -277,11 +278,11 @@ def solve_hdot(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
 
 
 def _field(model: TSModel, K: np.ndarray, L: np.ndarray, x: np.ndarray):
-    """``(xdot, hdot, u)`` at state ``x``."""
-    hdot = _solve(model, K, L, x)
-    h = model.memberships(x)
-    u = (blend(h, K) + blend(hdot, L)) @ x
-    xdot = model.A_of(h) @ x + model.B_of(h) @ u
+    """``(xdot, hdot, u)`` at state ``x`` (h, A(h), B(h), K(h) evaluated once)."""
+    M, rhs, _, Ah, Bh, Kh = _loop(model, K, L, x)
+    hdot = solve_loop(M, rhs, x, bool(np.any(L)))
+    u = (Kh + blend(hdot, L)) @ x
+    xdot = Ah @ x + Bh @ u
     return xdot, hdot, u
 
 
