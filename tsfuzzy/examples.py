@@ -297,10 +297,28 @@ class PlantExample:
 PENDULUM = {"g": 9.8, "m": 2.0, "M": 8.0, "l": 0.5, "a": 1.0 / 10.0}
 
 
+_pendulum_last: tuple = (None, None)  # the last scalar x1 and its terms (one tuple)
+
+
 def _pendulum_terms(x1: ArrayLike) -> tuple:
-    """``sin x1 / x1``, its derivative, ``cos x1``, the denominator and its derivative."""
-    c = PENDULUM
+    """``sin x1 / x1``, its derivative, ``cos x1``, the denominator and its derivative.
+
+    A scalar ``x1`` equal to the last one returns the same terms: a simulation step of
+    the plant and its sector model asks for them about ten times at one state.
+    """
+    global _pendulum_last
     x1 = np.asarray(x1, dtype=float)
+    if x1.ndim == 0:
+        key, terms = _pendulum_last  # read once: safe across threads
+        if key != float(x1) or terms is None:
+            terms = _pendulum_compute(x1)
+            _pendulum_last = (float(x1), terms)
+        return terms
+    return _pendulum_compute(x1)
+
+
+def _pendulum_compute(x1: np.ndarray) -> tuple:
+    c = PENDULUM
     s, co = np.sin(x1), np.cos(x1)
     small = np.abs(x1) < 1e-4
     safe = np.where(small, 1.0, x1)
