@@ -42,6 +42,7 @@ from scipy.optimize import nnls
 
 from . import _boxes, _solve, _validation
 from . import methods as _methods
+from . import specs as _specs
 from ._deprecated import keyword_only, moved
 from .lmis import Q_FORMS, X_CORNERS, check_reading
 from .models import TSModel, check_model
@@ -330,7 +331,9 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
                  mu: ArrayLike | None = None, xbar: ArrayLike, zeta: Sequence[ArrayLike],
                  derivative_gain: bool = True, solver_options: dict | None = None, solver: str | None = None,
                  eps: float = EPS, tol: float = FAMILY_TOL, q_form: str = "statement",
-                 x_corner: str = "(1-mu)^2") -> LocalDesign:
+                 x_corner: str = "(1-mu)^2", decay_rate: float | None = None,
+                 input_bound: tuple | None = None, output_bound: tuple | None = None,
+                 gain_bound: Any = None) -> LocalDesign:
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
 
     Poses eq-theo-suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
@@ -383,6 +386,27 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     x_corner : {"(1-mu)^2", "1-mu^2"}, optional
         The corner of the X blocks (see :func:`tsfuzzy.lmis.local_blocks`); ``"1-mu^2"``
         is the proof's scalar step, a variant for the same purpose.
+    decay_rate : float, optional
+        ``beta >= 0``: ``Vdot <= -2 beta V`` on the estimate ``Omega*(1)`` (where the
+        design proves ``|hdot_v| <= phi_v``), posed as in :func:`tsfuzzy.design_global`
+        (``2 beta T_i`` added to eq-theo-suff; chapter 11). From any state of
+        ``Omega*(1)`` the TS closed loop stays there and ``V(x(t)) <= exp(-2 beta t)
+        V(x(0))``; on the plant, the same where the model is the plant on the box.
+    input_bound : (u_max, X0), optional
+        ``||u(t)|| <= u_max`` for every ``t >= 0`` from every initial state of the set
+        ``X0`` (an ``(n, n)`` positive definite matrix or a
+        :class:`tsfuzzy.specs.Hull`), as in :func:`tsfuzzy.design_global`, on the level
+        set ``{V <= 1/s}`` with the block ``s >= 1`` added, so that the level set lies
+        inside ``Omega*(1)`` and the box (:mod:`tsfuzzy.specs`). The bound is proved
+        from ``X0``, not from the whole ellipse ``x' H^{-1} x <= 1``.
+    output_bound : (C, y_max) or (C, y_max, X0), optional
+        ``||C x(t)|| <= y_max`` on the same level set.
+    gain_bound : float or (k_K, k_L), optional
+        Spectral-norm bounds ``||K_j|| <= k_K`` (and ``||L_k|| <= k_L`` with the
+        derivative gain; one number bounds both), as in :func:`tsfuzzy.design_global`.
+        Every specification joins eq-theo-suff (posed ``<= -eps I``, certified
+        ``< 0``); one the design cannot meet gives an ``"undecided"`` verdict (the log
+        det form has no Farkas check), never an exception.
 
     Returns
     -------
@@ -399,8 +423,9 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     Raises
     ------
     ValueError
-        If ``alpha``, ``phi`` or ``xbar`` are not > 0, ``mu`` is outside (0, 1), or
-        ``zeta`` does not hold ``r`` arrays of rows of length ``n``.
+        If ``alpha``, ``phi`` or ``xbar`` are not > 0, ``mu`` is outside (0, 1),
+        ``zeta`` does not hold ``r`` arrays of rows of length ``n``, or a specification
+        is malformed (naming it: :func:`tsfuzzy.specs.parse`).
     TypeError
         If ``model`` is not a :class:`TSModel` or ``derivative_gain`` is not a bool.
 
@@ -465,6 +490,14 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     ...                        zeta=ex.zeta)
     >>> low.feasible, low.well_posed, d.well_posed
     (True, None, True)
+
+    With a decay rate (the largest certified one is about 0.2 here), paid for with a
+    smaller estimate:
+
+    >>> fast = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar,
+    ...                         zeta=ex.zeta, decay_rate=0.1)
+    >>> fast.feasible, fast.specs.decay_rate, bool(fast.log_det_H < d.log_det_H)
+    (True, 0.1, True)
     """
     start = time.perf_counter()
     derivative_gain = _validation.boolean("derivative_gain", derivative_gain)
@@ -474,6 +507,9 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     eps = _validation.positive_scalar("eps", eps)
     tol = _validation.positive_scalar("tol", tol)
     q_form, x_corner = check_reading(q_form, x_corner)
+    specs = _specs.parse(model, decay_rate=decay_rate, input_bound=input_bound,
+                         output_bound=output_bound, gain_bound=gain_bound,
+                         derivative_gain=derivative_gain)
     if not derivative_gain:
         mu = None
     opts = _solve.SolveOptions.parse(solver, solver_options, objective="logdet")
@@ -484,9 +520,12 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     # one compiled problem per structure; the data enter at each solve (the direct
     # assembly), the corners of omega1, Q and X scaled to -1 (a congruence)
     structure = (tuple(len(z) for z in zeta), q_form, x_corner)
-    form = _solve.Formulation(_methods.get(method), model.r, model.n, model.m, data, (),
-                              structure, objective="logdet", eps=eps,
-                              scale_corners=SCALED_FAMILIES)
+    if specs is not None:  # the spec's numbers are data too, its flags structure
+        data.update(specs.data())
+        structure += specs.structure()
+    form = _solve.Formulation(_specs.with_specs(_methods.get(method), specs), model.r,
+                              model.n, model.m, data, (), structure, objective="logdet",
+                              eps=eps, scale_corners=SCALED_FAMILIES)
     # eq-theo-suff is posed with margin eps, so it is certified strictly (< 0)
     out = _solve.solve_and_certify(form, opts, margin_tol=0.0, tol=tol)
     H = out.values.get("H", np.full((model.n, model.n), np.nan))
@@ -512,7 +551,7 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
                        family_margins=family_margins, phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                        eps=eps, tol=tol, verdict=FEASIBLE if feasible else UNDECIDED,
                        options=out.options, path=out.path, fallback=out.fallback,
-                       well_posed=well_posed)
+                       well_posed=well_posed, specs=specs)
 
 
 def _loop_well_posed(model: TSModel, mu: np.ndarray | None, x_corner: str,

@@ -39,6 +39,7 @@ from scipy import optimize
 
 from . import _validation, certificates, designs, doa, regions
 from . import methods as _methods
+from . import specs as _specs
 from ._deprecated import keyword_only
 from ._sweep import certified_bisection, map_tasks
 from ._validation import positive_scalar, real_array
@@ -53,6 +54,8 @@ __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "SpecSearch", "best_alpha",
 
 #: The global methods that have Theorem 1's scalar ``alpha`` (from the registry).
 _FLF_METHODS = tuple(m for m in _methods.REGION_METHODS if _methods.METHODS[m].uses_alpha)
+#: The methods whose specifications are searched: the global ones and Theorem 3's.
+_SPEC_METHODS = _specs.SPEC_METHODS
 
 
 # -- results ----------------------------------------------------------------------------
@@ -813,18 +816,28 @@ def _spec_search(model: Any, method: str, spec: str, alpha: Any, phi: Any,
                  narrow: Callable[[float, float], bool],
                  value: Callable[[float], float], fixed: dict) -> SpecSearch:
     """A certified bisection of one specification (feasible at ``lo``, not at ``hi``)."""
-    _methods.get(method, _methods.REGION_METHODS)
+    local = _methods.get(method, _SPEC_METHODS).local
     model = check_model(model)
     if method != "quadratic":
         alpha = positive_scalar("alpha", alpha)
         if phi is None:
             raise ValueError(f"phi is required for the method {method!r}")
+    if local:
+        for name in ("xbar", "zeta"):
+            if name not in fixed:
+                raise ValueError(f"{name} is required for the method {method!r} "
+                                 f"(Theorem 3's box and gradient rows)")
     start = time.perf_counter()
     solve_time = 0.0
 
     def design(x: float) -> Design:
         nonlocal solve_time
-        d = designs.design_method(method, model, alpha=alpha, phi=phi, **fixed, **make(x))
+        if local:
+            d = design_local(model, alpha=alpha, phi=phi, derivative_gain=method == "local",
+                             **fixed, **make(x))
+        else:
+            d = designs.design_method(method, model, alpha=alpha, phi=phi, **fixed,
+                                      **make(x))
         solve_time += d.solve_time if np.isfinite(d.solve_time) else 0.0
         return d
 
@@ -858,10 +871,16 @@ def largest_decay_rate(model: TSModel, method: str, *, alpha: float | None = Non
     ``2 beta X`` is positive definite). Every design re-solves one compiled problem
     (``2 beta`` is a parameter).
 
+    For Theorem 3 (``"local"``, ``"local-noL"``, :func:`tsfuzzy.design_local`) the
+    designs are never certified infeasible (its log det form has no Farkas check): the
+    bisection narrows between the largest certified rate and the smallest undecided one
+    above it, and ends ``"unbracketed"`` with ``limit`` NaN, unless feasible at the
+    bracket's end.
+
     Parameters
     ----------
     model : TSModel
-    method : {"quadratic", "nullsum", "global-noL", "global"}
+    method : {"quadratic", "nullsum", "global-noL", "global", "local", "local-noL"}
     alpha : float, optional
         Theorem 1's scalar (required except for ``"quadratic"``).
     phi : float or (r,) array_like, optional
@@ -872,7 +891,9 @@ def largest_decay_rate(model: TSModel, method: str, *, alpha: float | None = Non
         Relative and absolute width of the final interval (> 0).
     **specs
         Other specifications held fixed (``input_bound``, ``output_bound``,
-        ``gain_bound``), as in :func:`tsfuzzy.design_global`.
+        ``gain_bound``), as in :func:`tsfuzzy.design_global`; for Theorem 3 also its
+        data ``xbar`` and ``zeta`` (required), ``mu`` (with ``"local"``) and any other
+        keyword of :func:`tsfuzzy.design_local`.
 
     Returns
     -------
@@ -928,7 +949,8 @@ def smallest_input_bound(model: TSModel, method: str, X0: Any, *,
     Parameters
     ----------
     model : TSModel
-    method : {"quadratic", "nullsum", "global-noL", "global"}
+    method : {"quadratic", "nullsum", "global-noL", "global", "local", "local-noL"}
+        As in :func:`largest_decay_rate` (Theorem 3's data in ``**specs``).
     X0 : (n, n) array_like or Hull
         The initial set, as in :func:`tsfuzzy.design_global`.
     alpha, phi : optional
@@ -972,7 +994,8 @@ def smallest_gain_bound(model: TSModel, method: str, *, alpha: float | None = No
     Parameters
     ----------
     model : TSModel
-    method : {"quadratic", "nullsum", "global-noL", "global"}
+    method : {"quadratic", "nullsum", "global-noL", "global", "local", "local-noL"}
+        As in :func:`largest_decay_rate` (Theorem 3's data in ``**specs``).
     alpha, phi : optional
         As in :func:`largest_decay_rate`.
     bracket : (float, float), optional

@@ -37,6 +37,18 @@ specification's numbers (``2 beta``, ``u_max^2``, ``X0``, ``C``, ``y_max^2``, ``
 are parameters of the compiled problem: a search over one of them re-solves one
 problem.
 
+**Theorem 3** (``"local"``, ``"local-noL"``): its family eq-theo-suff is Theorem 2's,
+so the decay rate and the gain bounds are posed there exactly as above, and they hold
+on the estimate ``Omega*(1) = {V <= 1}`` (inside the box), where the local families
+prove ``|hdot_v| <= phi_v``. Its blocks are not homogeneous (the corners of eq-omega1,
+eq-qii / eq-qij and eq-xiuq fix the scale of ``P``), so an input or output bound adds
+the block ``s >= 1``: the level set ``{V <= 1/s}`` then lies inside ``Omega*(1)``, hence
+inside the box, and is invariant because ``V`` decreases there; without it the level
+set could reach outside the box, where nothing is proved. The bounds then hold from the
+given initial set (not from the whole ellipse ``x' H^{-1} x <= 1`` that is maximised).
+Theorem 3's log det form has no Farkas check: an impossible specification is
+``"undecided"``.
+
 What the fuzzy Lyapunov function loses: its level sets are not ellipses, so the bounds
 are asked on the union of the ellipses ``x' P_k x <= 1/s`` (which contains ``Omega``)
 for initial states in their intersection (which ``Omega`` contains), through the bound
@@ -59,7 +71,11 @@ from . import methods as _methods
 from ._validation import positive_scalar, real_array
 from .lmis import BlockLabel, VariableSpec
 
-__all__ = ["Hull", "Specs", "level", "parse", "with_specs"]
+__all__ = ["SPEC_METHODS", "Hull", "Specs", "level", "parse", "with_specs"]
+
+#: The methods that take the specifications: the global ones and Theorem 3's.
+SPEC_METHODS: tuple[str, ...] = _methods.REGION_METHODS + tuple(
+    name for name, m in _methods.METHODS.items() if m.local)
 
 
 @dataclass(frozen=True, eq=False)
@@ -373,7 +389,8 @@ def _spec_blocks(V: dict, data: dict, bmat: Callable, specs: Specs, flf: bool,
         U = V.get("U")
         if flf and U is not None:
             verts = np.asarray(data["vertices"], dtype=float)
-            wv = data["weights"]["v"]
+            # the vertex values: parameters of the global designs, constants of Theorem 3
+            wv = data["weights"]["v"] if data.get("weights") is not None else verts
         else:
             verts, wv = np.zeros((1, r)), None
         for j in range(r):
@@ -418,12 +435,15 @@ def with_specs(method: _methods.Method, specs: Specs | None) -> _methods.Method:
     """The method with the specification's variables and blocks added to its own.
 
     The new blocks join the method's (single, strict) family, so every certificate of
-    the package decides them with the stability blocks.
+    the package decides them with the stability blocks (for Theorem 3: eq-theo-suff,
+    posed ``<= -eps I`` and certified ``< 0`` with it).
 
     Parameters
     ----------
     method : Method
-        One of ``"quadratic"``, ``"nullsum"``, ``"global-noL"``, ``"global"``.
+        One of :data:`tsfuzzy.specs.SPEC_METHODS`: ``"quadratic"``, ``"nullsum"``,
+        ``"global-noL"``, ``"global"``, or Theorem 3's ``"local"``, ``"local-noL"``
+        (whose input and output bounds add the block ``s >= 1``).
     specs : Specs or None
         None returns ``method`` itself.
 
@@ -442,9 +462,9 @@ def with_specs(method: _methods.Method, specs: Specs | None) -> _methods.Method:
     """
     if specs is None:
         return method
-    if method.local or method.name not in _methods.REGION_METHODS:
-        raise ValueError(f"specifications apply to the methods {_methods.REGION_METHODS}, "
-                         f"not {method.name!r}")
+    if method.name not in SPEC_METHODS:
+        raise ValueError(f"specifications apply to the methods {SPEC_METHODS}, not "
+                         f"{method.name!r}")
     flf = method.name != "quadratic"
     family = method.strict[0]
     base_vars, base_blocks = method.variables, method.blocks
@@ -464,6 +484,9 @@ def with_specs(method: _methods.Method, specs: Specs | None) -> _methods.Method:
         m = data["B"][0].shape[1]
         if specs.decay_rate is not None:
             own = _decay(own, V, data["beta2"], flf, n, bmat)
-        return {**fams, family: own + _spec_blocks(V, data, bmat, specs, flf, r, n, m)}
+        own = own + _spec_blocks(V, data, bmat, specs, flf, r, n, m)
+        if method.local and specs.bounds:  # {V <= 1/s} inside Omega*(1) = {V <= 1}
+            own.append((_lab("level:s>=1"), -(V["s"] - np.eye(1))))
+        return {**fams, family: own}
 
     return dataclasses.replace(method, variables=variables, blocks=blocks)
