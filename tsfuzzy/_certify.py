@@ -176,7 +176,8 @@ def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
 # -- blocks as affine functions of the decision coordinates -----------------------------
 
 def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n: int,
-                   m: int, coefficients: Coefficients | None = None) -> tuple[dict, dict]:
+                   m: int, coefficients: Coefficients | None = None,
+                   x: np.ndarray | None = None) -> tuple[dict, dict]:
     """``(block_margins, family_margins)``: every block's largest eigenvalue at
     ``values``, labelled (with its family when the method has several), and the
     largest per family.
@@ -185,11 +186,13 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
     ``Coefficients.of_method`` or a :class:`CoefficientMap` gives them) the blocks
     are evaluated from them (``Coefficients.top_eigenvalues``), the same numbers up
     to rounding and faster in a sweep; otherwise the block functions are evaluated.
+    ``x`` is ``values`` as a decision vector, when the caller has it.
     """
     if (coefficients is not None and len(method.strict) == 1
             and bool(np.all(coefficients.strict))):  # one family, every block strict
-        top = coefficients.top_eigenvalues(
-            decision_vector(values, method.variables(r, n, m)))
+        if x is None:
+            x = decision_vector(values, method.variables(r, n, m))
+        top = coefficients.top_eigenvalues(x)
         blocks = {lab: float(v) for lab, v in zip(coefficients.labels, top, strict=True)}
         return blocks, {method.strict[0]: max(blocks.values())}
     families = evaluate(method, values, data, r, n, m)
@@ -261,11 +264,12 @@ def primal(method: _methods.Method, values: dict, data: dict, r: int, n: int, m:
     """The feasible half of a verdict: the blocks at ``values`` (:func:`family_margins`)
     under the acceptance rule (:func:`accept`), and the gains recovered from them; a
     singular slack matrix (no gains) is not feasible, however negative the blocks."""
-    blocks, families = family_margins(method, values, data, r, n, m, coefficients)
+    x = None
     scale = 1.0
     if not method.local:  # homogeneous blocks: the margin is compared at |x| <= 1
         x = decision_vector(values, method.variables(r, n, m))
         scale = max(1.0, float(np.abs(x).max())) if x.size else 1.0
+    blocks, families = family_margins(method, values, data, r, n, m, coefficients, x)
     ok, margin, message = accept(method, blocks, families, margin_tol=margin_tol,
                                  tol=tol, status=status, scale=scale)
     try:
@@ -382,7 +386,8 @@ def _constant(coef: Coefficients, zh: np.ndarray) -> tuple[float, float]:
     return c, _up(bound, coef.nrows) + abs(c) * gamma(coef.nrows)
 
 
-def _smallest_singular(H: Any, wt: np.ndarray, err: Any) -> float:
+def _smallest_singular(H: Any, wt: np.ndarray, err: Any,
+                       gram: tuple[np.ndarray, np.ndarray] | None = None) -> float:
     """A proven lower bound of the smallest singular value of the exact map
     ``Z -> (<Z, F_j>)_j`` over the columns of ``H`` (0 if none is proven).
 
@@ -391,15 +396,19 @@ def _smallest_singular(H: Any, wt: np.ndarray, err: Any) -> float:
     ``G - (s^2 + g) I``, ``g`` bounding the rounding of ``G`` in the spectral norm (the
     largest row sum of ``gamma(N + 1) |H|' D |H|``, a symmetric nonnegative matrix),
     proves ``sigma_min(D^(1/2) H) >= s``; the coefficients' rounding moves it by at most
-    ``||D^(1/2) err||_F``.
+    ``||D^(1/2) err||_F``. ``gram`` is ``(G, eigenvalues of G)`` when the caller has
+    them (:func:`_gram_eig`; the eigenvalues only suggest ``s``, the Cholesky test
+    proves it).
     """
     if H.shape[1] == 0:
         return float("inf")
-    G = _gram(H, wt)
+    G, lam = gram if gram is not None else (None, None)
+    if G is None:
+        G = _gram(H, wt)
+        lam = np.linalg.eigvalsh(G)
     aH = abs(H)
     rows = np.asarray(aH.T @ (wt * np.asarray(aH @ np.ones(H.shape[1])).ravel())).ravel()
     g = _up(gamma(H.shape[0] + 1) * float(rows.max()), H.shape[0] + H.shape[1])
-    lam = np.linalg.eigvalsh(G)
     sq = err.multiply(err).multiply(wt[:, None]).sum() if sparse.issparse(err) else \
         float((err ** 2 * wt[:, None]).sum())
     e = _up(float(np.sqrt(sq)), int(np.prod(err.shape)))
@@ -418,15 +427,25 @@ def _gram(H: Any, wt: np.ndarray) -> np.ndarray:
     return H.T @ (wt[:, None] * H)
 
 
-def _projector(coef: Coefficients, cols: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+def _gram_eig(B: Any, wt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(G, lam, vec)``: the Gram matrix ``B' diag(wt) B`` and its eigen-decomposition
+    (shared by :func:`_projector` and :func:`_smallest_singular` on the same columns)."""
+    G = _gram(B, wt)
+    lam, vec = np.linalg.eigh(G)
+    return G, lam, vec
+
+
+def _projector(coef: Coefficients, cols: np.ndarray,
+               parts: tuple | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """A least-squares move of multiplier entries towards ``sum_k <Z_k, F_kj> = 0`` on
     the columns ``cols`` (no rank decision is proven here: a suggestion only, which the
-    proofs then check)."""
+    proofs then check). ``parts`` is ``(B, (G, lam, vec))`` for those columns when the
+    caller has them."""
     if not cols.size:
         return lambda zh: zh
-    B = _columns(coef.H, cols)
+    B, (_, lam, vec) = parts if parts is not None else (
+        _columns(coef.H, cols), _gram_eig(_columns(coef.H, cols), coef.wt))
     sw = np.sqrt(coef.wt)  # the map in svec coordinates is sw H (up to the float of sqrt 2)
-    lam, vec = np.linalg.eigh(_gram(B, coef.wt))
     keep = lam > RANK_CUT ** 2 * max(lam[-1], 0.0)
     vk, lk = vec[:, keep], lam[keep]
 
@@ -467,8 +486,10 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
            ) -> tuple[bool, dict, str]:
     """The exact certificate (see the module notes) from the multiplier entries ``zh``."""
     used = _used(coef)
-    cols = np.setdiff1d(used, redundant)
-    zp = _projector(coef, cols)(zh)
+    cols = np.setdiff1d(used, redundant) if redundant.size else used
+    B = _columns(coef.H, cols)
+    gram = _gram_eig(B, coef.wt) if cols.size else None
+    zp = _projector(coef, cols, (B, gram) if cols.size else None)(zh)
     total = float((coef.wt * zp)[coef.diag].sum())
     if not total > 0:
         return False, {}, "the projected multipliers have no positive trace"
@@ -478,7 +499,8 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
     rho = _up(float(np.linalg.norm(r[cols])), len(cols)) \
         + _up(float(np.linalg.norm(rb[cols])), len(cols))
     numbers["residual"] = float(np.linalg.norm(r[cols]))
-    s_min = _smallest_singular(_columns(coef.H, cols), coef.wt, _columns(coef.err, cols))
+    s_min = _smallest_singular(B, coef.wt, _columns(coef.err, cols),
+                               gram[:2] if gram is not None else None)
     numbers["sigma_min"] = s_min
     if not s_min > 0:
         return False, numbers, ("the smallest singular value of the coefficient map is "

@@ -83,8 +83,8 @@ def recover_quadratic(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]
     (array([[0.5, 0.5]]), 0.5, True)
     """
     Xinv = np.linalg.inv(V["X"])
-    K = np.stack([V["M"][j] @ Xinv for j in range(r)])
-    return K, np.zeros((r, m, n)), np.stack([Xinv] * r)
+    K = np.asarray(V["M"], dtype=float).reshape(r, m, n) @ Xinv
+    return K, np.zeros((r, m, n)), np.repeat(Xinv[None], r, axis=0)
 
 
 def recover_flf(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]:

@@ -18,6 +18,7 @@ on random problems of every method.
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import cvxpy as cp
@@ -30,7 +31,29 @@ from .cvxpy_path import CvxpyProblem
 
 def clarabel_settings(settings: dict) -> Any:
     """``clarabel.DefaultSettings`` of ``settings``, parsed as cvxpy parses them (its
-    defaults beneath the given ones; an unknown name raises)."""
+    defaults beneath the given ones; an unknown name raises). Parsed once per distinct
+    settings (Clarabel copies them into each solver, so one object serves every run)."""
+    try:
+        key = tuple(sorted(settings.items()))
+        hash(key)
+    except TypeError:  # an unhashable value: parse it every time
+        return _parse_settings(settings)
+    with _SETTINGS_LOCK:
+        found = _SETTINGS.get(key)
+    if found is None:
+        found = _parse_settings(settings)
+        with _SETTINGS_LOCK:
+            if len(_SETTINGS) >= 64:
+                _SETTINGS.clear()
+            _SETTINGS[key] = found
+    return found
+
+
+_SETTINGS: dict[tuple, Any] = {}
+_SETTINGS_LOCK = threading.Lock()
+
+
+def _parse_settings(settings: dict) -> Any:
     from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL as CONIF
 
     return CONIF.parse_solver_opts(False, dict(settings))
