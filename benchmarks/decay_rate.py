@@ -7,8 +7,8 @@ is certified (numpy re-evaluation of every block, or the Farkas check). For the 
 PDC and Theorem 2 without and with ``L``, on the paper's stabilization example at
 ``(a, b) = (0, 1)`` (``alpha = 0.04``, ``phi = 1``) and on Tanaka and Wang's pendulum
 (two-rule model, ``alpha = 0.04``, ``phi = 5``), the script runs one search per method
-and model after a search that compiles (the cache is then warm, as in any second
-search), and reports the designs, the certified bracket, and the total wall time of the
+and model after two searches that compile the problem and build the certificate's
+coefficient map (the cache is then warm, as in any later search), and reports the designs, the certified bracket, and the total wall time of the
 bisection (every design solved and certified; the search's final sampled decrease check
 of its best design, ``check_s``, apart) against the total of Clarabel's own time over its
 designs (target: at most 1.5), the same with the check, and per design (means).
@@ -58,8 +58,12 @@ def run() -> dict:
         for method in METHODS:
             tsf.clear_problem_cache()
             t0 = time.perf_counter()
-            tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
-                                          bracket=bracket, rtol=0.5)  # compiles
+            # compiles; the second also builds the certificate's coefficient map (a
+            # small problem builds it at its third design), a once-per-structure cost
+            # that a short search (two designs, "above") would otherwise pay
+            for _ in range(2):
+                tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
+                                              bracket=bracket, rtol=0.5)
             first = time.perf_counter() - t0
             row = _search(model, method, phi, bracket)
             row["compiling_search_s"] = first
