@@ -11,7 +11,10 @@ and model after two searches that compile the problem and build the certificate'
 coefficient map (the cache is then warm, as in any later search), and reports the designs, the certified bracket, and the total wall time of the
 bisection (every design solved and certified; the search's final sampled decrease check
 of its best design, ``check_s``, apart) against the total of Clarabel's own time over its
-designs (target: at most 1.5), the same with the check, and per design (means).
+designs (target: at most 1.5), the same with the check, and per design (means); and,
+on the stabilization example, where a design's time goes (timers around the numpy
+re-evaluation, the Farkas check, the coefficient map and the solve path, over five
+more searches).
 
 Run:  .venv/bin/python benchmarks/decay_rate.py
 """
@@ -19,10 +22,14 @@ Run:  .venv/bin/python benchmarks/decay_rate.py
 from __future__ import annotations
 
 import time
+from collections import defaultdict
+from contextlib import contextmanager
 
 import numpy as np
 
 import tsfuzzy as tsf
+import tsfuzzy._solve as solve_layer
+from tsfuzzy._solve import problem as compiled_problem
 
 METHODS = ("quadratic", "global-noL", "global")
 ALPHA = 0.04
@@ -49,6 +56,61 @@ def _search(model: tsf.TSModel, method: str, phi: float, bracket: tuple) -> dict
             "per_design_clarabel_ms": 1e3 * res.solve_time / res.n_designs}
 
 
+#: The parts of a design timed by :func:`breakdown` (where they live in ``tsfuzzy``).
+PARTS = (("the numpy re-evaluation (feasible half)", solve_layer, "primal"),
+         ("the Farkas check (not feasible)", solve_layer, "_infeasibility"),
+         ("the coefficient map (blocks at the data)", compiled_problem.Compiled,
+          "coefficients"),
+         ("the solve path (data map, Clarabel, read-back)", compiled_problem.Compiled,
+          "solve"))
+
+
+@contextmanager
+def _timed(parts: tuple, acc: dict):
+    """Wrap each part's function with a timer adding to ``acc`` (restored after)."""
+    saved = []
+    for label, owner, name in parts:
+        f = getattr(owner, name)
+        saved.append((owner, name, f))
+
+        def timed(*args, _f=f, _label=label, **kwargs):
+            t = time.perf_counter()
+            try:
+                return _f(*args, **kwargs)
+            finally:
+                acc[_label] += time.perf_counter() - t
+        setattr(owner, name, timed)
+    try:
+        yield
+    finally:
+        for owner, name, f in saved:
+            setattr(owner, name, f)
+
+
+def breakdown(model: tsf.TSModel, method: str, phi: float, bracket: tuple,
+              repeats: int = 5) -> dict:
+    """Where a design's time goes, per design (ms), over ``repeats`` warm searches:
+    Clarabel's own time, the parts of :data:`PARTS` (the solve path without Clarabel),
+    and the rest (validation, posing, the result objects, the bisection)."""
+    acc: dict = defaultdict(float)
+    n = 0
+    wall = clarabel = 0.0
+    with _timed(PARTS, acc):
+        for _ in range(repeats):
+            res = tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
+                                                bracket=bracket, rtol=RTOL)
+            n += res.n_designs
+            wall += res.wall_time - res.check_time
+            clarabel += res.solve_time
+    path = PARTS[-1][0]
+    out = {"Clarabel's own time": clarabel}
+    out.update({label: acc[label] for label, _, _ in PARTS[:-1]})
+    out[path + " without Clarabel"] = acc[path] - clarabel
+    out["the rest (validation, posing, results, bisection)"] = wall - sum(acc.values())
+    return {"method": method, "designs": n, "wall_ms": 1e3 * wall / n,
+            "parts_ms": {k: 1e3 * v / n for k, v in out.items()}}
+
+
 def run() -> dict:
     """One warm search per model and method; return their figures."""
     out: dict = {"alpha": ALPHA, "rtol": RTOL, "cases": []}
@@ -71,6 +133,10 @@ def run() -> dict:
             rows.append(row)
         out["cases"].append({"model": name, "phi": phi, "bracket": list(bracket),
                              "searches": rows})
+    name, factory, phi, bracket = CASES[0]
+    model = factory()
+    out["breakdown"] = {"model": name, "searches": [
+        breakdown(model, method, phi, bracket) for method in METHODS]}
     return out
 
 
@@ -90,6 +156,12 @@ def report(res: dict) -> None:
                   f"{s['per_design_wall_ms']:>7.1f} / {s['per_design_clarabel_ms']:.1f}")
     print("target: bisection wall / Clarabel <= 1.5 over a search (the compiled problem "
           "reused); per design: wall / Clarabel")
+    bd = res["breakdown"]
+    print(f"where a design's time goes ({bd['model']}, per design, ms; timers around "
+          f"each part):")
+    for s in bd["searches"]:
+        parts = ", ".join(f"{k} {v:.2f}" for k, v in s["parts_ms"].items())
+        print(f"  {s['method']:<11} {s['wall_ms']:.2f} = {parts}")
 
 
 def main() -> None:

@@ -118,10 +118,10 @@ def recover_flf(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]:
     (array([[0.5, 0.5]]), 0.25, True)
     """
     Rinv = np.linalg.inv(V["R"])
-    K = np.stack([V["S"][j] @ Rinv for j in range(r)])
-    L = (np.stack([V["U"][k] @ Rinv for k in range(r)]) if "U" in V
+    K = np.asarray(V["S"], dtype=float).reshape(r, m, n) @ Rinv
+    L = (np.asarray(V["U"], dtype=float).reshape(r, m, n) @ Rinv if "U" in V
          else np.zeros((r, m, n)))
-    P = np.stack([Rinv.T @ V["T"][k] @ Rinv for k in range(r)])
+    P = Rinv.T @ np.asarray(V["T"], dtype=float).reshape(r, n, n) @ Rinv
     return K, L, 0.5 * (P + np.transpose(P, (0, 2, 1)))
 
 
