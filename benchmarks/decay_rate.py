@@ -89,9 +89,14 @@ def _timed(parts: tuple, acc: dict):
 
 def breakdown(model: tsf.TSModel, method: str, phi: float, bracket: tuple,
               repeats: int = 5) -> dict:
-    """Where a design's time goes, per design (ms), over ``repeats`` warm searches:
+    """Where a design's time goes, per design (ms), over ``repeats`` warm searches (after
+    the two warm-up searches of :func:`run`):
     Clarabel's own time, the parts of :data:`PARTS` (the solve path without Clarabel),
     and the rest (validation, posing, the result objects, the bisection)."""
+    tsf.clear_problem_cache()
+    for _ in range(2):  # warm, as in run(): the compilation and the coefficient map
+        tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
+                                      bracket=bracket, rtol=0.5)
     acc: dict = defaultdict(float)
     n = 0
     wall = clarabel = 0.0
