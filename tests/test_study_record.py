@@ -3,7 +3,9 @@
 The table has the schema of ``tsfuzzy.study.COLUMNS``, one whole set of rows per model
 of the recorded configuration, and spreads that the generator gives again for the
 recorded seeds; the record's summary is the summary of the table, recomputed here, and
-names no path of the machine.
+names no path of the machine. Its ``speedup`` section (``run_study.py --slice-only``)
+is a whole slice of at least 18 models of every size of its own configuration, run
+serially and on the cluster, whose figures agree with each other.
 """
 
 from __future__ import annotations
@@ -117,3 +119,25 @@ def test_the_record_names_its_run_and_no_path(record):
         assert record["timing"][key] > 0
     assert record["timing"]["slice_verdicts_differ"] == []
     assert bench.absolute_paths(record) == []
+
+
+def test_the_speedup_slice_is_whole_and_consistent(record):
+    fast = record["speedup"]
+    assert re.fullmatch(r"[0-9a-f]{40}", fast["commit"])
+    assert fast["run"]["checkout"] == "clean clone of the commit"
+    cfg = study.StudyConfig(**fast["config"])
+    assert fast["slice_models_per_size"] >= 18
+    assert fast["slice_models"] == fast["slice_models_per_size"] * len(cfg.sizes)
+    assert set(fast["slice_models_run"].values()) == {fast["slice_models"]}
+    assert fast["slice_speedup"] == pytest.approx(
+        fast["slice_serial_s"] / fast["slice_cluster_s"])
+    assert fast["slice_verdicts_compared"] == fast["slice_models"] * cfg.rows_per_model
+    assert len(fast["slice_verdicts_differ"]) <= 0.02 * fast["slice_verdicts_compared"]
+    workers = fast["memory"]["cluster"]["workers"]
+    assert len(workers) == fast["workers"]
+    assert sum(w["models"] for w in workers) == fast["slice_models"]
+    for w in workers:
+        assert 0 < w["rss_mb_max"] <= w["rss_peak_mb"]
+    for load in fast["load_average"].values():
+        assert load["samples"] >= 1 and len(load["at_start"]) == 3
+
