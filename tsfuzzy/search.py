@@ -54,8 +54,6 @@ __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "SpecSearch", "best_alpha",
 
 #: The global methods that have Theorem 1's scalar ``alpha`` (from the registry).
 _FLF_METHODS = tuple(m for m in _methods.REGION_METHODS if _methods.METHODS[m].uses_alpha)
-#: The methods whose specifications are searched: the global ones and Theorem 3's.
-_SPEC_METHODS = _specs.SPEC_METHODS
 
 
 # -- results ----------------------------------------------------------------------------
@@ -816,7 +814,7 @@ def _spec_search(model: Any, method: str, spec: str, alpha: Any, phi: Any,
                  narrow: Callable[[float, float], bool],
                  value: Callable[[float], float], fixed: dict) -> SpecSearch:
     """A certified bisection of one specification (feasible at ``lo``, not at ``hi``)."""
-    local = _methods.get(method, _SPEC_METHODS).local
+    local = _methods.get(method, _specs.SPEC_METHODS).local
     model = check_model(model)
     if method != "quadratic":
         alpha = positive_scalar("alpha", alpha)
