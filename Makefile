@@ -69,12 +69,14 @@ study: venv
 
 # The built book in headless Chromium (Debian's chromium; run `make book` first), and
 # a reader's run of chapter 1 in JupyterLab (`make lab`, tests/browser/test_jupyterlab.py).
-# Installs chromium with apt-get when it is missing and we are root (as in CI).
+# Installs chromium with apt-get when it is missing and we are root (as in CI). The
+# three test files run on TEST_WORKERS processes, each file on one of them: the pages of
+# the book on one, JupyterLab and the report's layout on another.
 browser-test: venv
 	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
 		{ echo "install Debian's chromium (apt-get install chromium)"; exit 1; }
-	$(VPY) -m pytest tests/browser -p no:cacheprovider -q
+	$(VPY) -m pytest tests/browser -p no:cacheprovider -q -n $(TEST_WORKERS) --dist loadfile
 
 clean:
 	rm -rf _build

@@ -13,7 +13,7 @@ Playwright, and checks, for each page:
 * every internal link resolves to a file of the build, and its ``#anchor`` to an id;
 * every chapter page offers its ``.ipynb`` for download;
 
-and writes a screenshot of the page (its top 16,384 px) under ``_build/screenshots/``.
+and writes a screenshot of the page's first screen under ``_build/screenshots/``.
 On every page built from a notebook it also measures the code blocks, and a second test
 checks them: no code block (input cell, output, code in the text) is wider than its box
 in the 1280-pixel window, and an input box holds the 88 columns the code cells are
@@ -44,9 +44,6 @@ SHOTS = HTML.parent / "screenshots"
 ACCEPTED_CONSOLE_ERRORS = {
     "Got invalid theme mode: . Resetting to auto.",
 }
-
-# The height of the screenshots, in CSS pixels (Chromium's largest texture side).
-SHOT_MAX_HEIGHT = 16384
 
 RAW_MATH = re.compile(r"\\\(|\\\)|\\\[|\\\]|\$\$")
 
@@ -186,14 +183,11 @@ def test_page(page_path: str, server: str, browser) -> None:
         page.evaluate("() => document.fonts.ready")
         CODE_BLOCKS[page_path] = page.evaluate(_CODE_BLOCKS)
 
-    # The screenshot covers the page down to SHOT_MAX_HEIGHT: Chromium composes a
-    # full-page shot as one image, and the API reference (over 200,000 px tall) took
-    # 28-30 s to capture, beyond Playwright's 30-second timeout on a busy machine.
+    # The screenshot is the page's first screen, as a reader opens it. A full-page shot
+    # (Chromium lays out and paints the whole page as one image) took 2-6 s a page, and
+    # the API reference's (221,125 px tall) timed out at 30 s on a busy machine.
     SHOTS.mkdir(parents=True, exist_ok=True)
-    height = min(page.evaluate("() => document.documentElement.scrollHeight"),
-                 SHOT_MAX_HEIGHT)
-    page.screenshot(path=str(SHOTS / (page_path.replace("/", "__") + ".png")),
-                    full_page=True, clip={"x": 0, "y": 0, "width": 1280, "height": height})
+    page.screenshot(path=str(SHOTS / (page_path.replace("/", "__") + ".png")))
     context.close()
 
     assert not external, f"{page_path} fetches from outside: {external}"
