@@ -70,8 +70,8 @@ study: venv
 # The built book in headless Chromium (Debian's chromium; run `make book` first), and
 # a reader's run of chapter 1 in JupyterLab (`make lab`, tests/browser/test_jupyterlab.py).
 # Installs chromium with apt-get when it is missing and we are root (as in CI). The
-# three test files run on TEST_WORKERS processes, each file on one of them: the pages of
-# the book on one, JupyterLab and the report's layout on another.
+# three test files run on TEST_WORKERS processes, each file whole on one of them, so
+# that the pages of the book and JupyterLab's run go side by side.
 browser-test: venv
 	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
