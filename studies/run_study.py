@@ -43,6 +43,11 @@ Both have n = 2, 3, 4 and m = 1, 2, and the grid and searches of
 the summary and the rest of the record as they are (a population without a record gets
 one that holds only this section); ``--skip-one-worker`` leaves out the one-worker run.
 
+``--cost-only`` projects the whole study's wall time from a slice (``--cost-models``
+models of each size, 6 by default) run on the cluster as the study runs, and the part of
+it that is Clarabel's own time, and adds them to the population's record as its
+``cost`` section (:func:`cost`).
+
 ``--memory-only`` measures, in the same kind of clean clone, whether a worker's resident
 size grows with the number of models at a fixed size: one fresh process runs
 ``--memory-models`` models of the largest size one after the other and reads its
@@ -57,6 +62,7 @@ Run:  .venv/bin/python studies/run_study.py [--population P] [--models-per-size 
           [--slice K] [--fresh]
       .venv/bin/python studies/run_study.py --slice-only [--population P] [--slice K]
       .venv/bin/python studies/run_study.py --memory-only [--memory-models N]
+      .venv/bin/python studies/run_study.py --cost-only [--population P] [--cost-models K]
 """
 
 from __future__ import annotations
@@ -251,6 +257,61 @@ def speedup(cfg, k: int, workers: int, one_worker: bool = True) -> dict:
     return out
 
 
+def cost(cfg, k: int, workers: int) -> dict:
+    """The whole study's wall time on ``workers``, projected from a slice.
+
+    The slice (the first ``k`` models of each size) runs on a ``LocalCluster`` of
+    ``workers`` as the study does. Per size, the first model a worker runs compiles the
+    problems of that size; the projection charges it once per size and every other model
+    of the size at the mean of the slice's others:
+    ``sum over sizes (first + (N - 1) mean) / workers`` with ``N`` the configuration's
+    models per size (a lower bound of the wall time when the workers' loads are not
+    even). Clarabel's own share of the grid designs' wall time (the searches record no
+    solve time) gives what is left when every line of Python costs nothing: the floor.
+    """
+    from tsfuzzy import study
+
+    tasks = [t for t in cfg.tasks() if t[0] < cfg.first_seed + k]
+    tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-cost-"))
+    print(f"=== cost slice: {len(tasks)} models on a LocalCluster of {workers} workers",
+          flush=True)
+    with LoadSampler() as load:
+        run = study.run_study(cfg, tmp / "cost.csv", executor="local-cluster",
+                              n_workers=workers, resume=False, tasks=tasks)
+    shutil.rmtree(tmp, ignore_errors=True)
+    by_size: dict = {}
+    for p in sorted(run.processes, key=lambda p: p["order"]):
+        by_size.setdefault(tuple(p["model"][1:]), []).append(p["wall_s"])
+    grid = [row for row in run.rows if row["kind"] == "grid"]
+    clarabel = sum(row["solve_time"] for row in grid if math.isfinite(row["solve_time"]))
+    grid_wall = sum(row["wall_time"] for row in grid if math.isfinite(row["wall_time"]))
+    sizes, projected = [], 0.0
+    for size, walls in sorted(by_size.items()):
+        rest = walls[1:] or walls
+        mean = sum(rest) / len(rest)
+        whole = walls[0] + (cfg.models_per_size - 1) * mean
+        projected += whole
+        sizes.append({"size": list(size), "models": len(walls), "first_s": walls[0],
+                      "mean_s": mean, "projected_s": whole})
+    share = clarabel / grid_wall if grid_wall > 0 else math.nan
+    undecided = sum(row["verdict"] == "undecided" for row in run.rows)
+    out = {"slice_models_per_size": k, "slice_models": len(tasks), "workers": workers,
+           "slice_wall_s": run.wall_s, "load_average": load.summary(),
+           "models_per_size": cfg.models_per_size, "models": cfg.n_models,
+           "projected_wall_s": projected / workers,
+           "clarabel_share_of_grid_wall": share,
+           "projected_clarabel_floor_s": projected * share / workers,
+           "slice_rows": len(run.rows), "slice_undecided_rows": undecided,
+           "slice_share_undecided": undecided / len(run.rows) if run.rows else math.nan,
+           "sizes": sizes}
+    print(f"    slice {run.wall_s:.0f} s; the whole study ({cfg.n_models} models) "
+          f"projected at {out['projected_wall_s'] / 60:.0f} min on {workers} workers, "
+          f"Clarabel's own time {out['projected_clarabel_floor_s'] / 60:.0f} min of it "
+          f"({share:.0%} of the grid designs' wall time); {undecided} of "
+          f"{len(run.rows)} rows undecided", flush=True)
+    return out
+
+
 def run_here(args: argparse.Namespace) -> None:
     """Run in this checkout (a clean clone); write the outputs to ``args.out``."""
     import tsfuzzy
@@ -262,13 +323,17 @@ def run_here(args: argparse.Namespace) -> None:
     out = Path(args.out)
     partial_name, meta_name, table_name, record_name = files(args.population)
     cfg = config(args.population, args.models_per_size)
-    if args.memory_only or args.slice_only:
+    if args.memory_only or args.slice_only or args.cost_only:
         path = out / record_name
         record = json.loads(path.read_text()) if path.exists() else \
             {"schema": SCHEMA, "population": args.population}
         if args.memory_only:
             section = "memory_growth"
             found = memory_growth(cfg, args.memory_models)
+        elif args.cost_only:
+            section = "cost"
+            found = {"run": run_all.machine(), "config": cfg.as_dict(),
+                     **cost(cfg, args.cost_models, args.workers)}
         else:
             section = "speedup"
             run = run_all.machine()
@@ -358,11 +423,18 @@ def main() -> None:
                         help="measure a worker's resident size along many models of one "
                              "size and add it to the population's record")
     parser.add_argument("--memory-models", type=int, default=80)
+    parser.add_argument("--cost-only", action="store_true",
+                        help="project the whole study's wall time from a slice on the "
+                             "cluster and add it to the population's record as its cost "
+                             "section (the table is not touched)")
+    parser.add_argument("--cost-models", type=int, default=6,
+                        help="models of each size in the cost slice (default 6)")
     parser.add_argument("--in-checkout", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.slice_only and args.memory_only:
-        parser.error("--slice-only and --memory-only are two runs: pass one")
+    if sum((args.slice_only, args.memory_only, args.cost_only)) > 1:
+        parser.error("--slice-only, --memory-only and --cost-only are separate runs: "
+                     "pass one")
     if args.in_checkout:
         run_here(args)
         return
@@ -374,9 +446,10 @@ def main() -> None:
     print(f"clean clone of {commit[:10]}", flush=True)
     cmd = [sys.executable, "studies/run_study.py", "--in-checkout", "--out", str(HERE),
            "--population", args.population, "--slice", str(args.slice),
-           "--workers", str(args.workers), "--memory-models", str(args.memory_models)]
+           "--workers", str(args.workers), "--memory-models", str(args.memory_models),
+           "--cost-models", str(args.cost_models)]
     cmd += ["--models-per-size", str(args.models_per_size)] if args.models_per_size else []
-    for flag in ("fresh", "slice_only", "skip_one_worker", "memory_only"):
+    for flag in ("fresh", "slice_only", "skip_one_worker", "memory_only", "cost_only"):
         cmd += ["--" + flag.replace("_", "-")] if getattr(args, flag) else []
     proc = subprocess.run(cmd, cwd=checkout, env=book_build.environment(checkout),
                           stdin=subprocess.DEVNULL, check=False)
@@ -384,7 +457,7 @@ def main() -> None:
     if proc.returncode:
         raise SystemExit(f"the run failed (exit {proc.returncode}); finished models of a "
                          f"study are kept in studies/{partial_name}: run again to resume")
-    if args.memory_only or args.slice_only:
+    if args.memory_only or args.slice_only or args.cost_only:
         print(f"studies/{record_name} updated")
         return
     (HERE / partial_name).unlink(missing_ok=True)

@@ -372,6 +372,59 @@ def test_strict_gains_counts_only_certified_gains():
     assert [got[s]["informative"] for s in range(4)] == [True, True, True, False]
 
 
+def _quad_row(seed, verdict):
+    row = dict.fromkeys(study.COLUMNS, math.nan)
+    row.update(seed=seed, r=2, n=2, m=1, method="quadratic", kind="grid", verdict=verdict)
+    return row
+
+
+def test_claim_rules_apply_the_three_rules_of_chapter_9():
+    rows = [
+        # 0: a certified strict gain at a grid point; the quadratic PDC certified too
+        _quad_row(0, "feasible"),
+        _grid_row(0, "global", 1.0, "feasible"),
+        _grid_row(0, "global-noL", 1.0, "infeasible"),
+        _search_row(0, "global", 100.0, math.nan, "above"),
+        _search_row(0, "global-noL", 100.0, math.nan, "above"),
+        # 1: the quadratic PDC certified, Theorem 2 with L certified infeasible there
+        _quad_row(1, "feasible"),
+        _grid_row(1, "global", 1.0, "infeasible"),
+        _grid_row(1, "global-noL", 1.0, "infeasible"),
+        _search_row(1, "global", 0.5, 1.0, "bracketed"),
+        _search_row(1, "global-noL", 0.5, 1.0, "bracketed"),
+        # 2: the quadratic PDC certified, Theorem 2 with L undecided: rule 3 counts it,
+        # but not among those certified infeasible at every grid point
+        _quad_row(2, "feasible"),
+        _grid_row(2, "global", 1.0, "undecided"),
+        _grid_row(2, "global-noL", 1.0, "undecided"),
+        _search_row(2, "global", math.nan, math.nan, "below", "undecided"),
+        _search_row(2, "global-noL", math.nan, math.nan, "below", "undecided"),
+    ]
+    got = study.claim_rules(rows, threshold=0.5)
+    assert (got["n_models"], got["strict"], got["strict_grid"], got["strict_search"]) \
+        == (3, 1, 1, 0)
+    assert got["share"] == pytest.approx(1 / 3)
+    assert got["interval"] == study.wilson_interval(1, 3)
+    assert got["rule2"] == "unresolved"  # [0.06, 0.79] contains 0.5
+    assert study.claim_rules(rows, threshold=0.01)["rule2"] == "frequent"
+    assert (got["informative"], got["informative_gain"]) == (1, 0)  # only model 1
+    assert got["quadratic"] == 3
+    assert got["quadratic_only"] == [(1, 2, 2, 1), (2, 2, 2, 1)]
+    assert got["quadratic_only_infeasible"] == 1
+    assert got["quadratic_only_interval"] == study.wilson_interval(2, 3)
+    assert (got["undecided"], got["rows"]) == (4, len(rows))
+
+
+@pytest.mark.parametrize("rows, kwargs, match", [
+    ([], {}, "rows must hold at least one model"),
+    ([_quad_row(0, "feasible")], {"threshold": 1.0}, "threshold must be in"),
+    ([_quad_row(0, "feasible")], {"threshold": -0.1}, "threshold"),
+])
+def test_claim_rules_reject_bad_input(rows, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        study.claim_rules(rows, **kwargs)
+
+
 def test_the_plants_population_runs_sector_models_of_random_plants():
     cfg = StudyConfig(rules=(2, 4), states=(2,), inputs=(1,), models_per_size=1,
                       alphas=(0.1,), phis=(1.0,), methods=("quadratic", "global"),

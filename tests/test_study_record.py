@@ -5,7 +5,8 @@ of the recorded configuration, and spreads that the generator gives again for th
 recorded seeds; the record's summary is the summary of the table, recomputed here, and
 names no path of the machine. Its ``speedup`` section (``run_study.py --slice-only``)
 is a whole slice of at least 18 models of every size of its own configuration, run
-serially and on the cluster, whose figures agree with each other.
+serially and on the cluster, whose figures agree with each other. The ``cost`` sections
+of both populations' records (``run_study.py --cost-only``), where there are any, add up.
 """
 
 from __future__ import annotations
@@ -141,3 +142,29 @@ def test_the_speedup_slice_is_whole_and_consistent(record):
     for load in fast["load_average"].values():
         assert load["samples"] >= 1 and len(load["at_start"]) == 3
 
+
+
+@pytest.mark.parametrize("name", ["record.json", "plant_record.json"])
+def test_the_cost_projection_adds_up(name):
+    """``run_study.py --cost-only``: a whole slice of its configuration, whose sizes'
+    projections add up to the recorded whole, with Clarabel's floor below it."""
+    path = STUDIES / name
+    if not path.exists() or "cost" not in json.loads(path.read_text()):
+        pytest.skip(f"studies/{name} has no cost section")
+    cost = json.loads(path.read_text())["cost"]
+    cfg = study.StudyConfig(**cost["config"])
+    assert re.fullmatch(r"[0-9a-f]{40}", cost["commit"])
+    assert cost["run"]["checkout"] == "clean clone of the commit"
+    assert cost["slice_models"] == cost["slice_models_per_size"] * len(cfg.sizes)
+    assert cost["slice_rows"] == cost["slice_models"] * cfg.rows_per_model
+    assert cost["models"] == cfg.n_models == cfg.models_per_size * len(cfg.sizes)
+    assert sorted(tuple(s["size"]) for s in cost["sizes"]) == sorted(cfg.sizes)
+    for s in cost["sizes"]:
+        assert s["models"] == cost["slice_models_per_size"]
+        assert s["projected_s"] == pytest.approx(
+            s["first_s"] + (cfg.models_per_size - 1) * s["mean_s"])
+    assert cost["projected_wall_s"] == pytest.approx(
+        sum(s["projected_s"] for s in cost["sizes"]) / cost["workers"])
+    assert 0 < cost["clarabel_share_of_grid_wall"] < 1
+    assert 0 < cost["projected_clarabel_floor_s"] < cost["projected_wall_s"]
+    assert bench.absolute_paths(cost) == []

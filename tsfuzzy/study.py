@@ -58,6 +58,7 @@ __all__ = [
     "POPULATIONS",
     "StudyConfig",
     "StudyRun",
+    "claim_rules",
     "model_rows",
     "phi_gains",
     "read_rows",
@@ -1082,6 +1083,100 @@ def strict_gains(rows: Sequence[dict], with_l: str = "global",
                     "grid_points": points[key], "search_gain": found,
                     "gain": found or points[key] > 0, "informative": informative})
     return out
+
+
+def claim_rules(rows: Sequence[dict], *, threshold: float = 0.05) -> dict:
+    """The three rules of chapter 9, stated before counting, applied to a study table.
+
+    1. **Strictness**: the claim holds if at least one model shows a certified strict
+       gain of Theorem 2 with ``L`` over Theorem 2 without it (:func:`strict_gains`).
+    2. **Frequency**: the share of such models with its 95 % Wilson interval
+       (:func:`wilson_interval`) against ``threshold``: ``"frequent"`` if the interval
+       lies above it, ``"rare"`` if below, ``"unresolved"`` if it contains it.
+    3. **Against the quadratic PDC**: the models that the quadratic PDC conditions
+       certify while Theorem 2 with ``L`` is certified feasible at no grid point of the
+       same model.
+
+    Undecided rows never count for a rule.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows of a study table (whole models), with the methods ``"quadratic"``,
+        ``"global-noL"`` and ``"global"``.
+    threshold : float, optional
+        Rule 2's threshold, in (0, 1).
+
+    Returns
+    -------
+    dict
+        ``n_models``; ``strict`` (models with a certified strict gain), ``strict_grid``
+        and ``strict_search`` (at a grid point, in the searches); ``share`` and
+        ``interval`` of rule 2, ``rule2`` its word and ``threshold``; ``informative``
+        (models whose searches could show a gain) and ``informative_gain`` (those with
+        a certified gain); ``quadratic`` (models the quadratic PDC certifies),
+        ``quadratic_only`` (the sorted ``(seed, r, n, m)`` of rule 3),
+        ``quadratic_only_infeasible`` (those where Theorem 2 with ``L`` is certified
+        infeasible at every grid point) and ``quadratic_only_interval`` (the share of
+        ``quadratic_only`` among ``quadratic``, 95 %; None without such models);
+        ``undecided`` and ``rows``.
+
+    Raises
+    ------
+    ValueError
+        If ``rows`` is empty or ``threshold`` is not in (0, 1).
+
+    Examples
+    --------
+    >>> import math
+    >>> from tsfuzzy.study import COLUMNS, claim_rules
+    >>> def row(method, kind, verdict, **values):
+    ...     out = dict.fromkeys(COLUMNS, math.nan)
+    ...     out.update(seed=0, r=2, n=2, m=1, method=method, kind=kind, verdict=verdict,
+    ...                **values)
+    ...     return out
+    >>> rows = [row("quadratic", "grid", "feasible"),
+    ...         row("global", "grid", "infeasible", alpha=0.1, phi=1.0),
+    ...         row("global-noL", "grid", "infeasible", alpha=0.1, phi=1.0),
+    ...         row("global", "phi_max", "infeasible", alpha=0.1, search_status="below"),
+    ...         row("global-noL", "phi_max", "infeasible", alpha=0.1,
+    ...             search_status="below")]
+    >>> rules = claim_rules(rows)
+    >>> rules["strict"], rules["rule2"], rules["quadratic_only"]
+    (0, 'unresolved', [(0, 2, 2, 1)])
+    """
+    rows = list(rows)
+    if not rows:
+        raise ValueError("rows must hold at least one model, got none")
+    threshold = positive_scalar("threshold", threshold)
+    if not threshold < 1:
+        raise ValueError(f"threshold must be in (0, 1), got {threshold}")
+    strict = strict_gains(rows)
+    n_models = len({_key(row) for row in rows})
+    n_strict = sum(g["gain"] for g in strict)
+    lo, hi = wilson_interval(n_strict, n_models)
+    rule2 = "frequent" if lo > threshold else "rare" if hi < threshold else "unresolved"
+    informative = [g for g in strict if g["informative"]]
+    quad_ok = {_key(row) for row in rows
+               if row["method"] == "quadratic" and row["verdict"] == "feasible"}
+    l_grid: dict = defaultdict(set)
+    for row in rows:
+        if row["method"] == "global" and row["kind"] == "grid":
+            l_grid[_key(row)].add(row["verdict"])
+    quad_only = sorted(k for k in quad_ok if "feasible" not in l_grid[k])
+    return {"n_models": n_models, "strict": n_strict,
+            "strict_grid": sum(g["grid_points"] > 0 for g in strict),
+            "strict_search": sum(g["search_gain"] for g in strict),
+            "share": n_strict / n_models, "interval": (lo, hi), "rule2": rule2,
+            "threshold": threshold, "informative": len(informative),
+            "informative_gain": sum(g["gain"] for g in informative),
+            "quadratic": len(quad_ok), "quadratic_only": quad_only,
+            "quadratic_only_infeasible": sum(l_grid[k] == {"infeasible"}
+                                             for k in quad_only),
+            "quadratic_only_interval": wilson_interval(len(quad_only), len(quad_ok))
+            if quad_ok else None,
+            "undecided": sum(row["verdict"] == "undecided" for row in rows),
+            "rows": len(rows)}
 
 
 def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
