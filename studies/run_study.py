@@ -38,6 +38,9 @@ Both have n = 2, 3, 4 and m = 1, 2, and the grid and searches of
 :class:`tsfuzzy.study.StudyConfig` (``alpha`` in {0.04, 0.1, 1}, ``phi`` in {0.1, 1,
 10}); each record names its ``population`` and holds its whole configuration.
 
+``--rules`` replaces the population's numbers of rules (the record holds the
+configuration run), and ``--skip-slice`` leaves step 1 out of a study run.
+
 ``--slice-only`` runs step 1 alone and adds it to the population's record as its
 ``speedup`` section (with its own commit, date, machine and load), leaving the table,
 the summary and the rest of the record as they are (a population without a record gets
@@ -101,13 +104,17 @@ def files(population: str) -> tuple[str, str, str, str]:
     return f"{stem}.partial.csv", f"{stem}.partial.json", f"{stem}.csv.gz", record
 
 
-def config(population: str, models_per_size: int | None = None):
-    """The population's study configuration (its own models per size by default)."""
+def config(population: str, models_per_size: int | None = None,
+           rules: tuple[int, ...] | None = None):
+    """The population's study configuration (its own models per size and rule counts by
+    default)."""
     from tsfuzzy import study
 
     spec = dict(POPULATIONS[population])
     if models_per_size is not None:
         spec["models_per_size"] = models_per_size
+    if rules:
+        spec["rules"] = tuple(rules)
     return study.StudyConfig(population=population, **spec)
 
 
@@ -322,7 +329,7 @@ def run_here(args: argparse.Namespace) -> None:
         raise SystemExit("the checkout's tsfuzzy is not the one imported")
     out = Path(args.out)
     partial_name, meta_name, table_name, record_name = files(args.population)
-    cfg = config(args.population, args.models_per_size)
+    cfg = config(args.population, args.models_per_size, args.rules)
     if args.memory_only or args.slice_only or args.cost_only:
         path = out / record_name
         record = json.loads(path.read_text()) if path.exists() else \
@@ -351,8 +358,9 @@ def run_here(args: argparse.Namespace) -> None:
     commit = run["commit"]
     started = time.perf_counter()
 
-    # 1. the speed-up, on a slice
-    fast = speedup(cfg, args.slice, args.workers, not args.skip_one_worker)
+    # 1. the speed-up, on a slice (unless --skip-slice)
+    fast = {} if args.skip_slice else \
+        speedup(cfg, args.slice, args.workers, not args.skip_one_worker)
 
     # 2. the study, resumable
     partial, meta = out / partial_name, out / meta_name
@@ -388,9 +396,9 @@ def run_here(args: argparse.Namespace) -> None:
             "load_average_before_study": load_before,
             "load_average_along_study": load.summary(),
             **{k: v for k, v in fast.items() if k not in ("memory", "load_average")},
-            "slice_load_average": fast["load_average"],
+            **({"slice_load_average": fast["load_average"]} if fast else {}),
         },
-        "slice_memory": fast["memory"],
+        **({"slice_memory": fast["memory"]} if fast else {}),
         "memory": _memory(full.processes),
         "summary": summary,
     }
@@ -411,6 +419,12 @@ def main() -> None:
                              "random, 2016 models; 56 for plants, 1008)")
     parser.add_argument("--slice", type=int, default=18,
                         help="models of each size in the speed-up slice (default 18)")
+    parser.add_argument("--rules", type=int, nargs="+", default=None,
+                        help="the numbers of rules studied (default: 2 3 4 for random, "
+                             "2 4 8 for plants)")
+    parser.add_argument("--skip-slice", action="store_true",
+                        help="leave the speed-up slice out of a study run (its record "
+                             "then has no slice figures)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--fresh", action="store_true",
                         help="start over instead of resuming the partial table")
@@ -449,7 +463,9 @@ def main() -> None:
            "--workers", str(args.workers), "--memory-models", str(args.memory_models),
            "--cost-models", str(args.cost_models)]
     cmd += ["--models-per-size", str(args.models_per_size)] if args.models_per_size else []
-    for flag in ("fresh", "slice_only", "skip_one_worker", "memory_only", "cost_only"):
+    cmd += ["--rules", *map(str, args.rules)] if args.rules else []
+    for flag in ("fresh", "slice_only", "skip_one_worker", "memory_only", "cost_only",
+                 "skip_slice"):
         cmd += ["--" + flag.replace("_", "-")] if getattr(args, flag) else []
     proc = subprocess.run(cmd, cwd=checkout, env=book_build.environment(checkout),
                           stdin=subprocess.DEVNULL, check=False)
