@@ -168,3 +168,58 @@ def test_the_cost_projection_adds_up(name):
     assert 0 < cost["clarabel_share_of_grid_wall"] < 1
     assert 0 < cost["projected_clarabel_floor_s"] < cost["projected_wall_s"]
     assert bench.absolute_paths(cost) == []
+
+
+# ------------------------------------------------- the second population: plant models
+
+@pytest.fixture(scope="module")
+def plant_record():
+    return json.loads((STUDIES / "plant_record.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def plant_config(plant_record):
+    return study.StudyConfig(**plant_record["config"])
+
+
+@pytest.fixture(scope="module")
+def plant_table():
+    return study.read_rows(STUDIES / "plant_models.csv.gz")
+
+
+def test_the_plant_table_is_whole_and_certified(plant_record, plant_table, plant_config):
+    with study._open(STUDIES / "plant_models.csv.gz", "r") as f:
+        assert f.readline().strip().split(",") == list(study.COLUMNS)
+    assert plant_record["population"] == plant_config.population == "plants"
+    per_model = Counter((r["seed"], r["r"], r["n"], r["m"]) for r in plant_table)
+    assert set(per_model) == set(plant_config.tasks())
+    assert set(per_model.values()) == {plant_config.rows_per_model}
+    test_grid_rows_are_the_configured_points(plant_table, plant_config)
+    test_certificates_back_the_verdicts(plant_table)
+    for row in plant_table:  # a plant has no spreads
+        assert math.isnan(row["spread_a"]) and math.isnan(row["spread_b"])
+
+
+def test_the_plant_summary_is_the_tables(plant_record, plant_table, plant_config):
+    again = json.loads(json.dumps(study.summarize(plant_table, plant_config)))
+    summary = plant_record["summary"]
+    for key in ("n_models", "n_rows", "n_undecided", "closed_loop_failed", "only_l",
+                "l_over_nol", "against_l", "quadratic_share"):
+        assert again[key] == summary[key], key
+    assert re.fullmatch(r"[0-9a-f]{40}", plant_record["run"]["commit"])
+    assert plant_record["run"]["checkout"] == "clean clone of the commit"
+    assert plant_record["timing"]["study_s"] > 0
+    assert bench.absolute_paths(plant_record) == []
+
+
+def test_a_plant_model_run_again_keeps_its_certified_verdicts(plant_table, plant_config):
+    """One model of the table, run again here: no certified verdict turns into the
+    opposite one (a row may only become undecided, on another machine's last bits)."""
+    seed, r, n, m = 0, plant_config.rules[0], plant_config.states[0], plant_config.inputs[0]
+    rows, _ = study.model_rows(plant_config, seed, r, n, m)
+    before = {study.row_key(row): row["verdict"] for row in plant_table
+              if (row["seed"], row["r"], row["n"], row["m"]) == (seed, r, n, m)}
+    again = {study.row_key(row): row["verdict"] for row in rows}
+    assert set(again) == set(before)
+    flips = {k for k in before if {before[k], again[k]} == {"feasible", "infeasible"}}
+    assert not flips
