@@ -22,10 +22,11 @@ $(STAMP): requirements.txt pyproject.toml
 # file, so each notebook with its kernel, stays on one worker (--dist loadfile), and its
 # cells run in order. TEST_WORKERS=0 runs them serially in one process. The notebooks,
 # the longest files, come first, so that the short test files fill the end of the run.
+# The 15 slowest tests (a notebook's cells are tests) are listed at the end.
 TEST_WORKERS ?= auto
 test: venv
 	$(VPY) -m pytest chapters book tests --ignore=tests/browser --nbval --nbval-current-env \
-		-p no:cacheprovider $(NBVAL_SANITIZE) -n $(TEST_WORKERS) --dist loadfile
+		-p no:cacheprovider $(NBVAL_SANITIZE) -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # The book executes every notebook on every build, on BOOK_WORKERS processes ("auto":
 # one per core; book/_ext/parallel_execution.py, the longest notebooks first), into an
@@ -76,7 +77,8 @@ browser-test: venv
 	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
 		{ echo "install Debian's chromium (apt-get install chromium)"; exit 1; }
-	$(VPY) -m pytest tests/browser -p no:cacheprovider -q -n $(TEST_WORKERS) --dist loadfile
+	$(VPY) -m pytest tests/browser -p no:cacheprovider -q -n $(TEST_WORKERS) --dist loadfile \
+		--durations=10
 
 clean:
 	rm -rf _build

@@ -16,7 +16,7 @@ from tsfuzzy._coefficients import CoefficientMap, Coefficients
 def _form(method: str, model: tsf.TSModel, phi: float) -> _solve.Formulation:
     tsf.clear_problem_cache()
     tsf.designs.design_method(method, model, alpha=0.04, phi=phi)
-    (prob,) = [item[0] for item in _solve._cache._items.values()]  # [value, bytes, ...]
+    (prob,) = _solve.cached_problems()
     return prob.form
 
 
@@ -76,7 +76,7 @@ def test_a_phi_sweep_is_served_by_one_map():
     tsf.clear_problem_cache()
     designs = [tsf.design_global(model, alpha=0.04, phi=p) for p in np.geomspace(0.1, 3, 6)]
     assert all(d.verdict == "infeasible" for d in designs)
-    (prob,) = [item[0] for item in _solve._cache._items.values()]  # [value, bytes, ...]
+    (prob,) = _solve.cached_problems()
     assert isinstance(prob._coef_map, BilinearMap)
     # every data of the sweep (other vertex values, the same zero pattern) is served
     for p in (0.2, 2.0):

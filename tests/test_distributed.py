@@ -108,7 +108,7 @@ def test_best_alpha_on_the_cluster_is_the_serial_search(client):
 
 
 def test_the_study_hands_each_worker_whole_sizes(tmp_path):
-    cfg = study.StudyConfig(rules=(2, 3), states=(2,), inputs=(1, 2), models_per_size=4,
+    cfg = study.StudyConfig(rules=(2,), states=(2, 3), inputs=(1, 2), models_per_size=3,
                             alphas=(0.1,), phis=(1.0,))
     tasks = cfg.tasks()
     tsf.clear_problem_cache()

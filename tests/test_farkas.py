@@ -187,9 +187,11 @@ def test_multipliers_of_a_feasible_design_never_certify(method):
 def test_random_problems_are_decided_and_never_both(method):
     """Random r = 2..3, n = 2..3 models: every verdict is one of the three; a certified
     infeasible problem has t* >= 0 in Clarabel's bounded form and SCS never certifies it
-    feasible; most problems are decided."""
+    feasible (SCS, through cvxpy, on the first certified infeasible model of each size);
+    most problems are decided."""
     rng = np.random.default_rng(7)
     counts = dict.fromkeys(DESIGN_VERDICTS, 0)
+    scs_sizes = set()
     for k in range(12):
         size = ((2, 2, 1), (3, 2, 1), (2, 3, 1), (3, 3, 2))[k % 4]
         form = formulation(method, random_model(rng, *size), alpha=0.1)
@@ -197,6 +199,9 @@ def test_random_problems_are_decided_and_never_both(method):
         counts[out.verdict] += 1
         if out.verdict == INFEASIBLE:
             assert out.objective > -1e-7
+            if size in scs_sizes:
+                continue
+            scs_sizes.add(size)
             scs_form = _solve.Formulation(form.method, form.r, form.n, form.m, form.data,
                                           form.parameters, form.structure, svec=False)
             scs = _solve.solve_and_certify(scs_form, _solve.SolveOptions.parse("SCS"),

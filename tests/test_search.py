@@ -143,9 +143,13 @@ def test_largest_phi_brackets_and_certifies():
     assert s.status == "bracketed" and s.certified and s.all_certified
     assert s.phi_hi / s.phi_max <= 1.01
     assert tsf.design_global(model, alpha=0.04, phi=s.phi_max).feasible
-    assert not tsf.design_global(model, alpha=0.04, phi=s.phi_hi).feasible
+    at_hi = tsf.design_global(model, alpha=0.04, phi=s.phi_hi)
+    assert at_hi.verdict == "infeasible"
+    # the kind reported is the one of the certificate at phi_hi
+    assert s.kind_hi == at_hi.infeasibility.kind and s.kind_hi in ("exact", "bounded")
     below = search.largest_phi(FAMILY(10.0, 1.9), "global", alpha=0.04, bracket=(0.1, 1.0))
     assert below.status == "below" and below.design is None
+    assert (below.kind_hi != "") == (below.phi_hi == below.phi_hi)  # a kind iff certified
 
 
 @pytest.mark.parametrize("kwargs, exc, match", [

@@ -282,7 +282,8 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
        to Clarabel's tolerances);
     3. **feasible** when the blocks re-evaluated with numpy at the returned numbers pass
        the designs' acceptance rule (every strict block's largest eigenvalue
-       ``< -margin_tol``, every other ``<= tol``): the returned values are a solution;
+       ``< -margin_tol``, scaled by ``max(1, ||x||_inf)`` for a homogeneous system as
+       for the designs; every other ``<= tol``): the returned values are a solution;
        **infeasible** when the solver's dual multipliers pass the Farkas check of
        ``tsfuzzy._certify`` (:func:`tsfuzzy._certify.farkas`); **undecided** otherwise,
        including a solver failure (never an exception).
@@ -319,7 +320,8 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
         ``"lmis[k]"``).
     margin_tol : float, optional
         A strict LMI holds at the returned numbers if its largest eigenvalue is
-        ``< -margin_tol`` (the designs' rule; > 0).
+        ``< -margin_tol`` (the designs' rule; > 0), times ``max(1, ||x||_inf)`` when
+        every ``F_k0`` is zero (a homogeneous system: its blocks scale with ``x``).
     tol : float, optional
         A non-strict LMI holds if its largest eigenvalue is ``<= tol`` (>= 0; the
         default 0 makes a feasible verdict a proof of ``F_k <= 0``).

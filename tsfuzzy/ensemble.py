@@ -97,52 +97,61 @@ def _field(A, B, K, L, has_l, membership, gradient, X, cond_max, plant=None):
 
     With ``plant`` (input-affine) the field is the plant's, ``f(x) + g(x) u``, in place
     of the model's ``A(h) x + B(h) u``; the law still reads the model's memberships.
+
+    The products are taken with the batch axis last (``(n, N)``, ``(n, n, N)``, ...):
+    each small matrix product is then a few contiguous vector operations of length N,
+    many times faster than ``matmul`` on a stack of tiny matrices.
     """
     N, n = X.shape
     r, m = B.shape[0], B.shape[2]
-    H = membership(X)                                    # (N, r)
+    Xt = np.ascontiguousarray(X.T)                                  # (n, N)
+    Ht = np.ascontiguousarray(np.asarray(membership(X), dtype=float).T)  # (r, N)
     if plant is None:
-        Ah = (H @ A.reshape(r, n * n)).reshape(N, n, n)
-        Bh = (H @ B.reshape(r, n * m)).reshape(N, n, m)
-        Ax = (Ah @ X[:, :, None])[:, :, 0]
+        Ah = (A.reshape(r, n * n).T @ Ht).reshape(n, n, N)          # A(h)
+        Bh = (B.reshape(r, n * m).T @ Ht).reshape(n, m, N)          # B(h)
+        Ax = np.einsum("jkN,kN->jN", Ah, Xt)
     else:
-        Ax, Bh = plant.affine_terms_many(X)              # f(x) (N, n), g(x) (N, n, m)
-    KX = (X @ K.reshape(r * m, n).T).reshape(N, r, m)    # K_i x
-    u = (H[:, :, None] * KX).sum(axis=1)                 # K(h) x, (N, m)
+        F, Gx = plant.affine_terms_many(X)          # f(x) (N, n), g(x) (N, n, m)
+        Ax = np.ascontiguousarray(F.T)
+        Bh = np.ascontiguousarray(Gx.transpose(1, 2, 0))
+    KX = (K.reshape(r * m, n) @ Xt).reshape(r, m, N)                # K_i x
+    u = np.einsum("iN,imN->mN", Ht, KX)                             # K(h) x, (m, N)
     bad = np.zeros(N, dtype=bool)
     if has_l:
-        G = gradient(X)                                  # (N, r, n)
-        xd0 = Ax + (Bh @ u[:, :, None])[:, :, 0]
-        rhs = (G @ xd0[:, :, None])[:, :, 0]             # (N, r)
-        LX = (X @ L.reshape(r * m, n).T).reshape(N, r, m)  # L_w x, (N, r, m)
-        C = Bh @ LX.transpose(0, 2, 1)                   # (N, n, r)
-        M = np.eye(r)[None] - G @ C                      # (N, r, r)
-        hdot = np.zeros_like(rhs)
-        if M.shape[1] == 2:
+        G = np.ascontiguousarray(
+            np.asarray(gradient(X), dtype=float).transpose(1, 2, 0))  # (r, n, N)
+        xd0 = Ax + np.einsum("jmN,mN->jN", Bh, u)
+        rhs = np.einsum("wjN,jN->wN", G, xd0)                       # (r, N)
+        LX = (L.reshape(r * m, n) @ Xt).reshape(r, m, N)            # L_w x, (r, m, N)
+        C = np.einsum("jmN,wmN->jwN", Bh, LX)                       # (n, r, N)
+        M = np.eye(r)[:, :, None] - np.einsum("vjN,jwN->vwN", G, C)  # (r, r, N)
+        hdot = np.zeros((r, N))
+        if r == 2:
             # closed form: inverse = adjugate / det, and |adj|_F = |M|_F
-            a, b, c, d = M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1]
+            a, b, c, d = M[0, 0], M[0, 1], M[1, 0], M[1, 1]
             det = a * d - b * c
             with np.errstate(divide="ignore", invalid="ignore"):
                 cond = (a * a + b * b + c * c + d * d) / np.abs(det)
             ok = np.isfinite(cond) & (cond <= cond_max)
             safe = np.where(ok, det, 1.0)
-            hdot[:, 0] = np.where(ok, (d * rhs[:, 0] - b * rhs[:, 1]) / safe, 0.0)
-            hdot[:, 1] = np.where(ok, (a * rhs[:, 1] - c * rhs[:, 0]) / safe, 0.0)
+            hdot[0] = np.where(ok, (d * rhs[0] - b * rhs[1]) / safe, 0.0)
+            hdot[1] = np.where(ok, (a * rhs[1] - c * rhs[0]) / safe, 0.0)
         else:
-            det = np.linalg.det(M)
+            Mn = M.transpose(2, 0, 1)                               # (N, r, r)
+            det = np.linalg.det(Mn)
             ok = np.abs(det) > 1e-300
             if ok.any():
-                Minv = np.linalg.inv(M[ok])
+                Minv = np.linalg.inv(Mn[ok])
                 # Frobenius estimate of the condition number, an upper bound of the 2-norm one
-                cond = np.linalg.norm(M[ok], axis=(1, 2)) * np.linalg.norm(Minv, axis=(1, 2))
+                cond = np.linalg.norm(Mn[ok], axis=(1, 2)) * np.linalg.norm(Minv, axis=(1, 2))
                 good = np.isfinite(cond) & (cond <= cond_max)
                 idx = np.flatnonzero(ok)
-                hdot[idx[good]] = np.einsum("sij,sj->si", Minv[good], rhs[idx[good]])
+                hdot[:, idx[good]] = np.einsum("sij,js->is", Minv[good], rhs[:, idx[good]])
                 ok[idx[~good]] = False
         bad = ~ok
-        u = u + (hdot[:, :, None] * LX).sum(axis=1)
-    xdot = Ax + (Bh @ u[:, :, None])[:, :, 0]
-    return xdot, u, bad
+        u = u + np.einsum("wN,wmN->mN", hdot, LX)
+    xdot = Ax + np.einsum("jmN,mN->jN", Bh, u)
+    return np.ascontiguousarray(xdot.T), np.ascontiguousarray(u.T), bad
 
 
 @dataclass(frozen=True, eq=False)

@@ -650,14 +650,17 @@ class PhiSearch(_Certified):
     n_undecided : int
         Designs of the bisection that neither certificate decided (bisected as if
         infeasible, never taken as ``phi_hi``).
+    kind_hi : str
+        The kind of the Farkas certificate at ``phi_hi`` (``"exact"`` or ``"bounded"``,
+        :class:`tsfuzzy.results.FarkasCertificate`); ``""`` when ``phi_hi`` is ``nan``.
 
     Examples
     --------
     >>> import tsfuzzy as tsf
     >>> model = tsf.examples.stabilization_example(8.0, 1.4)
     >>> res = tsf.search.largest_phi(model, "global", alpha=0.04, bracket=(2.0, 8.0), rtol=0.5)
-    >>> res.status, round(res.phi_max, 3), res.phi_hi
-    ('bracketed', 2.828, 4.0)
+    >>> res.status, round(res.phi_max, 3), res.phi_hi, res.kind_hi
+    ('bracketed', 2.828, 4.0, 'exact')
     >>> res.certified, res.all_certified, res.design.method
     (True, True, 'global')
     """
@@ -672,6 +675,7 @@ class PhiSearch(_Certified):
     certified: bool
     n_designs: int
     n_undecided: int = 0
+    kind_hi: str = ""
 
 
 @keyword_only("alpha")
@@ -743,7 +747,7 @@ def largest_phi(model: TSModel, method: str, *, alpha: float,
     else:
         certified = bool(check_decrease(res.design).ok)
     return PhiSearch(method, alpha, res.lo, res.hi, res.status, res.design, all_ok,
-                     certified, res.n, res.undecided)
+                     certified, res.n, res.undecided, res.kind_hi)
 
 
 # -- the best of each specification (tsfuzzy.specs) ----------------------------------------

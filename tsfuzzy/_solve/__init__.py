@@ -98,6 +98,7 @@ __all__ = [
     "accept_coefficients",
     "bounded_form",
     "cache_info",
+    "cached_problems",
     "certify_coefficients",
     "clear_cache",
     "compiled",
@@ -142,6 +143,11 @@ _cache = LRUCache(CACHE_SIZE, _budget_from_environment())
 def compiled(form: Formulation) -> Compiled:
     """The compiled problem of ``form``, from the cache or built (and cached)."""
     return _cache.get(form.key() if form.cache else None, lambda: Compiled(form))
+
+
+def cached_problems() -> list[Compiled]:
+    """The compiled problems the cache holds, least recently used first."""
+    return _cache.values()
 
 
 def clear_cache() -> None:

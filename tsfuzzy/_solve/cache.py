@@ -168,6 +168,11 @@ class LRUCache:
             self._hits = self._misses = self._evictions = 0
             self._nbytes = 0
 
+    def values(self) -> list:
+        """The cached values, least recently used first."""
+        with self._lock:
+            return [item[0] for item in self._items.values()]
+
     def info(self) -> CacheInfo:
         with self._lock:
             return CacheInfo(self._hits, self._misses, len(self._items), self.maxsize,
