@@ -123,7 +123,7 @@ def _compiled_of_sweep():
     """The one compiled problem in the cache (that of the sweep just run)."""
     from tsfuzzy import _solve
 
-    items = list(_solve._cache._items.values())
+    items = _solve.cached_problems()
     if len(items) != 1:
         raise RuntimeError(f"expected one compiled problem, found {len(items)}")
     return items[0]
