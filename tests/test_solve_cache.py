@@ -18,6 +18,7 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import _solve
+from tsfuzzy._solve import cache as cache_module
 from tsfuzzy._solve.cache import LRUCache, nbytes
 
 MB = 2**20
@@ -63,7 +64,7 @@ def test_the_least_recently_used_go_past_the_budget():
 
 
 def test_an_entry_that_grows_is_measured_again():
-    cache = LRUCache(100, maxbytes=int(3.5 * MB))
+    cache = LRUCache(100, maxbytes=int(3.5 * MB), measure_share=None)
     first = cache.get("a", Grows)
     cache.get("b", Grows)
     before = cache.info().nbytes
@@ -77,6 +78,46 @@ def test_an_entry_that_grows_is_measured_again():
     assert list(cache._items) == ["big"] and cache.info().nbytes > cache.maxbytes
     cache.get("e", Grows)
     assert list(cache._items) == ["e"]
+
+
+class _Clock:
+    """A stand-in for the time module of the cache: ``perf_counter`` returns ``now``."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def perf_counter(self) -> float:
+        return self.now
+
+
+def test_a_grown_entry_is_measured_again_at_a_hit_only_when_due(monkeypatch):
+    clock = _Clock()
+    monkeypatch.setattr(cache_module, "time", clock)
+
+    def slow_sizeof(value):  # a walk that takes 0.1 s of the clock
+        clock.now += 0.1
+        return nbytes(value)
+
+    cache = LRUCache(100, sizeof=slow_sizeof, measure_share=0.05)
+    solo = cache.get("solo", Grows)
+    solo.arrays.append(np.zeros(MB // 8))  # grown: its stamp changed
+    clock.now += 10.0
+    cache.get("solo", Grows)  # due, but alone: it is never dropped, not measured
+    assert cache.info().nbytes < 2 * MB
+    first = cache.get("a", Grows)  # "solo" is measured as "a" is stored
+    before = cache.info().nbytes
+    assert before >= 3 * MB
+    first.arrays.append(np.zeros(MB // 8))
+    clock.now += 1.0  # 1 s since the last walk of 0.1 s: not due (2 s at 5 %)
+    cache.get("a", Grows)
+    assert cache.info().nbytes == before
+    clock.now += 1.5  # now due
+    cache.get("a", Grows)
+    assert cache.info().nbytes >= before + MB
+    # another entry stored measures the grown ones at once, due or not
+    first.arrays.append(np.zeros(MB // 8))
+    cache.get("b", Grows)
+    assert cache.info().nbytes >= before + 3 * MB
 
 
 def test_without_a_budget_nothing_is_dropped_by_size():
@@ -117,15 +158,16 @@ def test_compiled_problems_stay_within_the_budget(monkeypatch):
 
 
 def test_a_compiled_problem_stamps_what_it_built(monkeypatch):
-    monkeypatch.setattr(_solve, "_cache", LRUCache(64, maxbytes=None))
+    monkeypatch.setattr(_solve, "_cache", LRUCache(64, maxbytes=None, measure_share=None))
     model = tsf.examples.stabilization_example(0.0, 1.0)
+    other = tsf.design_flf_nullsum(model, alpha=0.04, phi=1.0)  # a second entry
     tsf.design_quadratic(model)
-    (compiled, stored, _, stamp), = _solve._cache._items.values()
+    (_, before, *_), (compiled, stored, _, stamp, *_) = _solve._cache._items.values()
     for b in (1.1, 1.2, 1.3):
         tsf.design_quadratic(tsf.examples.stabilization_example(0.0, b))
-    (_, measured, hits, now), = _solve._cache._items.values()
+    (_, measured, hits, now, *_) = list(_solve._cache._items.values())[-1]
     assert hits == 3 and now == compiled.stamp() != stamp  # solved again: measured again
-    assert measured == _solve.cache_info().nbytes
+    assert before + measured == _solve.cache_info().nbytes and other.feasible
     assert measured == pytest.approx(nbytes(compiled), rel=0.05)
     assert measured >= stored
 

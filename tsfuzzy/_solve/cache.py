@@ -5,11 +5,16 @@ bytes (``maxbytes``, None for no bound). The size of an entry is :func:`nbytes`:
 object it reaches (the buffers of its numpy arrays included), each counted once. A
 compiled problem grows after it is stored (its cvxpy compilation, its fast path and its
 coefficient map are built when first needed), so an entry is measured when it is stored
-and again whenever its ``stamp()`` (a cheap summary of what it has built) has changed,
-at a hit or when another entry is stored; a value without ``stamp`` is measured again
-at its 1st, 2nd, 4th, 8th, ... hit. Past either bound the least recently used entries
-are dropped, never the most recently stored or served one (an entry larger than the whole
-budget stays until the next one arrives).
+and again once its ``stamp()`` (a cheap summary of what it has built) has changed: when
+another entry is stored, and at a hit if the cache holds other entries (the one served
+is never dropped, so its size matters only to drop others) and the time since its last
+measurement is at least ``1 / measure_share`` times what that measurement took (a walk
+of a compiled problem takes 0.05-0.3 s, and a sweep of one structure should not pay it
+at every change of its first designs: measuring then takes at most that share of the
+time the entry is used). A
+value without ``stamp`` is measured again at its 1st, 2nd, 4th, 8th, ... hit. Past
+either bound the least recently used entries are dropped, never the most recently stored
+or served one (an entry larger than the whole budget stays until the next one arrives).
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from __future__ import annotations
 import gc
 import sys
 import threading
+import time
 import types
 from collections import OrderedDict, namedtuple
 from collections.abc import Callable, Hashable
@@ -72,11 +78,16 @@ class LRUCache:
     dropped first (``maxbytes=None``: no bound in bytes)."""
 
     def __init__(self, maxsize: int, maxbytes: int | None = None,
-                 sizeof: Callable[[Any], int] = nbytes) -> None:
+                 sizeof: Callable[[Any], int] = nbytes,
+                 measure_share: float | None = 0.05) -> None:
         self.maxsize = maxsize
         self.maxbytes = maxbytes
         self._sizeof = sizeof
-        #: key -> [value, bytes when last measured, hits since stored, stamp then]
+        #: at a hit, a grown entry is measured again only if the time since its last
+        #: measurement is at least that measurement's time over this share (None: always)
+        self.measure_share = measure_share
+        #: key -> [value, bytes when last measured, hits since stored, stamp then,
+        #: when it was measured (perf_counter), how long that took (s)]
         self._items: OrderedDict[Hashable, list] = OrderedDict()
         self._lock = threading.Lock()
         self._hits = self._misses = self._evictions = 0
@@ -94,15 +105,23 @@ class LRUCache:
         if item is None:
             return
         stamp = self._stamp(item[0])
+        start = time.perf_counter()
         try:
             size = self._sizeof(item[0])
         except RuntimeError:  # the entry changed while walked (another thread solves)
             return
+        end = time.perf_counter()
         with self._lock:
             if self._items.get(key) is item:
                 self._nbytes += size - item[1]
-                item[1], item[3] = size, stamp
+                item[1], item[3], item[4], item[5] = size, stamp, end, end - start
                 self._shrink()
+
+    def _due(self, item: list) -> bool:
+        """Whether a grown entry is measured again at a hit (:attr:`measure_share`)."""
+        if self.measure_share is None or not hasattr(item[0], "stamp"):
+            return True
+        return time.perf_counter() - item[4] >= item[5] / self.measure_share
 
     def _stale(self, item: list) -> bool:
         """Whether an entry is to be measured again (its stamp changed; or, without a
@@ -134,7 +153,7 @@ class LRUCache:
                 hit = False
                 self._misses += 1
         if hit:
-            if self._stale(item):
+            if len(self._items) > 1 and self._stale(item) and self._due(item):
                 self._measure(key)
             return item[0]
         value = build()
@@ -143,7 +162,7 @@ class LRUCache:
                 old = self._items.pop(key, None)
                 if old is not None:  # built twice by two threads: keep the last
                     self._nbytes -= old[1]
-                self._items[key] = [value, 0, 0, None]
+                self._items[key] = [value, 0, 0, None, 0.0, 0.0]
                 others = [k for k, it in self._items.items()
                           if k != key and hasattr(it[0], "stamp") and self._stale(it)]
             for k in others:  # entries that grew since they were last measured
