@@ -1,16 +1,21 @@
-"""The committed study: studies/random_models.csv.gz and studies/record.json.
+"""The committed studies: studies/random_models.csv.gz with studies/record.json, and
+studies/plant_models.csv.gz with studies/plant_record.json (the second population).
 
-The table has the schema of ``tsfuzzy.study.COLUMNS``, one whole set of rows per model
-of the recorded configuration, and spreads that the generator gives again for the
-recorded seeds; the record's summary is the summary of the table, recomputed here, and
-names no path of the machine. Its ``speedup`` section (``run_study.py --slice-only``)
-is a whole slice of at least 18 models of every size of its own configuration, run
-serially and on the cluster, whose figures agree with each other. The ``cost`` sections
-of both populations' records (``run_study.py --cost-only``), where there are any, add up.
+Each table has the schema of ``tsfuzzy.study.COLUMNS``, one whole set of rows per model
+of the recorded configuration, grid rows at the configured points and verdicts backed by
+their certificates; the random models' spreads are the generator's again for the
+recorded seeds (a plant model has none); each record's summary is the summary of its
+table, recomputed here, and names no path of the machine. The random record's
+``speedup`` section (``run_study.py --slice-only``) is a whole slice of at least 18
+models of every size of its own configuration, run serially and on the cluster, whose
+figures agree with each other. The ``cost`` sections of both records
+(``run_study.py --cost-only``), where there are any, add up. One plant model, run again
+here, turns no certified verdict into the opposite one.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -28,26 +33,45 @@ STUDIES = ROOT / "studies"
 sys.path.insert(0, str(ROOT / "benchmarks"))
 import results as bench
 
+#: population -> (table, record) under studies/
+POPULATIONS = {"random": ("random_models.csv.gz", "record.json"),
+               "plants": ("plant_models.csv.gz", "plant_record.json")}
+
+
+@functools.cache
+def _load(population: str) -> tuple[dict, study.StudyConfig, list]:
+    """``(record, config, table)`` of a population's committed study."""
+    table_name, record_name = POPULATIONS[population]
+    record = json.loads((STUDIES / record_name).read_text())
+    return (record, study.StudyConfig(**record["config"]),
+            study.read_rows(STUDIES / table_name))
+
+
+@pytest.fixture(scope="module", params=list(POPULATIONS))
+def population(request):
+    return request.param
+
 
 @pytest.fixture(scope="module")
-def record():
-    return json.loads((STUDIES / "record.json").read_text())
+def record(population):
+    return _load(population)[0]
 
 
 @pytest.fixture(scope="module")
-def config(record):
-    return study.StudyConfig(**record["config"])
+def config(population):
+    return _load(population)[1]
 
 
 @pytest.fixture(scope="module")
-def table():
-    return study.read_rows(STUDIES / "random_models.csv.gz")
+def table(population):
+    return _load(population)[2]
 
 
-def test_the_table_has_the_schema(table):
-    with study._open(STUDIES / "random_models.csv.gz", "r") as f:
+def test_the_table_has_the_schema(table, record, config, population):
+    with study._open(STUDIES / POPULATIONS[population][0], "r") as f:
         header = f.readline().strip().split(",")
     assert header == list(study.COLUMNS)
+    assert record.get("population", "random") == config.population == population
     for row in table:
         assert row["verdict"] in tsf.results.DESIGN_VERDICTS
         assert row["kind"] in ("grid", "phi_max")
@@ -75,7 +99,10 @@ def test_grid_rows_are_the_configured_points(table, config):
             assert row["alpha"] in config.alphas and row["phi"] in config.phis
 
 
-def test_the_spreads_are_the_generators(table):
+def test_the_spreads_are_the_generators(table, population):
+    if population == "plants":  # a plant model has no spreads
+        assert all(math.isnan(r["spread_a"]) and math.isnan(r["spread_b"]) for r in table)
+        return
     seen = {}
     for row in table:
         seen.setdefault((row["seed"], row["r"], row["n"], row["m"]),
@@ -100,7 +127,7 @@ def test_certificates_back_the_verdicts(table):
                 assert row["farkas_eps"] < 1e-9
 
 
-def test_the_summary_is_the_tables(record, table, config):
+def test_the_summary_is_the_tables(record, table, config, population):
     again = json.loads(json.dumps(study.summarize(table, config)))
     summary = record["summary"]
     for key in ("n_models", "n_rows", "n_undecided", "closed_loop_failed", "only_l",
@@ -108,22 +135,25 @@ def test_the_summary_is_the_tables(record, table, config):
         assert again[key] == summary[key], key
     assert again["phi_gain"]["models_both_certified"] == \
         summary["phi_gain"]["models_both_certified"]
-    assert summary["share_undecided"] <= 0.02  # the study's target
+    if population == "random":
+        assert summary["share_undecided"] <= 0.02  # the study's target
 
 
-def test_the_record_names_its_run_and_no_path(record):
+def test_the_record_names_its_run_and_no_path(record, population):
     assert record["schema"] == 1
     assert re.fullmatch(r"[0-9a-f]{40}", record["run"]["commit"])
     assert record["run"]["checkout"] == "clean clone of the commit"
-    for key in ("study_s", "slice_serial_s", "slice_one_worker_s", "slice_cluster_s",
-                "slice_speedup"):
-        assert record["timing"][key] > 0
-    assert record["timing"]["slice_verdicts_differ"] == []
+    assert record["timing"]["study_s"] > 0
+    if population == "random":  # the plants were run without the slice (--skip-slice)
+        for key in ("slice_serial_s", "slice_one_worker_s", "slice_cluster_s",
+                    "slice_speedup"):
+            assert record["timing"][key] > 0
+        assert record["timing"]["slice_verdicts_differ"] == []
     assert bench.absolute_paths(record) == []
 
 
-def test_the_speedup_slice_is_whole_and_consistent(record):
-    fast = record["speedup"]
+def test_the_speedup_slice_is_whole_and_consistent():
+    fast = _load("random")[0]["speedup"]
     assert re.fullmatch(r"[0-9a-f]{40}", fast["commit"])
     assert fast["run"]["checkout"] == "clean clone of the commit"
     cfg = study.StudyConfig(**fast["config"])
@@ -144,10 +174,10 @@ def test_the_speedup_slice_is_whole_and_consistent(record):
 
 
 
-@pytest.mark.parametrize("name", ["record.json", "plant_record.json"])
-def test_the_cost_projection_adds_up(name):
+def test_the_cost_projection_adds_up(population):
     """``run_study.py --cost-only``: a whole slice of its configuration, whose sizes'
     projections add up to the recorded whole, with Clarabel's floor below it."""
+    name = POPULATIONS[population][1]
     path = STUDIES / name
     if not path.exists() or "cost" not in json.loads(path.read_text()):
         pytest.skip(f"studies/{name} has no cost section")
@@ -170,51 +200,10 @@ def test_the_cost_projection_adds_up(name):
     assert bench.absolute_paths(cost) == []
 
 
-# ------------------------------------------------- the second population: plant models
-
-@pytest.fixture(scope="module")
-def plant_record():
-    return json.loads((STUDIES / "plant_record.json").read_text())
-
-
-@pytest.fixture(scope="module")
-def plant_config(plant_record):
-    return study.StudyConfig(**plant_record["config"])
-
-
-@pytest.fixture(scope="module")
-def plant_table():
-    return study.read_rows(STUDIES / "plant_models.csv.gz")
-
-
-def test_the_plant_table_is_whole_and_certified(plant_record, plant_table, plant_config):
-    with study._open(STUDIES / "plant_models.csv.gz", "r") as f:
-        assert f.readline().strip().split(",") == list(study.COLUMNS)
-    assert plant_record["population"] == plant_config.population == "plants"
-    per_model = Counter((r["seed"], r["r"], r["n"], r["m"]) for r in plant_table)
-    assert set(per_model) == set(plant_config.tasks())
-    assert set(per_model.values()) == {plant_config.rows_per_model}
-    test_grid_rows_are_the_configured_points(plant_table, plant_config)
-    test_certificates_back_the_verdicts(plant_table)
-    for row in plant_table:  # a plant has no spreads
-        assert math.isnan(row["spread_a"]) and math.isnan(row["spread_b"])
-
-
-def test_the_plant_summary_is_the_tables(plant_record, plant_table, plant_config):
-    again = json.loads(json.dumps(study.summarize(plant_table, plant_config)))
-    summary = plant_record["summary"]
-    for key in ("n_models", "n_rows", "n_undecided", "closed_loop_failed", "only_l",
-                "l_over_nol", "against_l", "quadratic_share"):
-        assert again[key] == summary[key], key
-    assert re.fullmatch(r"[0-9a-f]{40}", plant_record["run"]["commit"])
-    assert plant_record["run"]["checkout"] == "clean clone of the commit"
-    assert plant_record["timing"]["study_s"] > 0
-    assert bench.absolute_paths(plant_record) == []
-
-
-def test_a_plant_model_run_again_keeps_its_certified_verdicts(plant_table, plant_config):
-    """One model of the table, run again here: no certified verdict turns into the
+def test_a_plant_model_run_again_keeps_its_certified_verdicts():
+    """One model of the plant table, run again here: no certified verdict turns into the
     opposite one (a row may only become undecided, on another machine's last bits)."""
+    _, plant_config, plant_table = _load("plants")
     seed, r, n, m = 0, plant_config.rules[0], plant_config.states[0], plant_config.inputs[0]
     rows, _ = study.model_rows(plant_config, seed, r, n, m)
     before = {study.row_key(row): row["verdict"] for row in plant_table
