@@ -69,12 +69,10 @@ def _batch_functions(model: TSModel, membership: Callable | None,
     for name, fn in (("membership", membership), ("gradient", gradient)):
         if fn is not None and not callable(fn):
             raise TypeError(f"{name} must be a callable of an (N, {n}) array, or None")
-    if membership is None:
-        def membership(X: np.ndarray) -> np.ndarray:
-            return np.array([model.memberships(x) for x in X]).reshape(len(X), r)
+    if membership is None:  # vectorised where the model's function broadcasts
+        membership = model.memberships_many
     if gradient is None:
-        def gradient(X: np.ndarray) -> np.ndarray:
-            return np.array([model.gradients(x) for x in X]).reshape(len(X), r, n)
+        gradient = model.gradients_many
     H = np.asarray(membership(probe), dtype=float)
     G = np.asarray(gradient(probe), dtype=float)
     if H.shape != (len(probe), r):
@@ -253,9 +251,12 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
         The step, > 0 and at most ``t_final``. The scheme is explicit: ``dt`` times the
         largest closed-loop eigenvalue modulus must stay below about 2.8.
     membership : callable, optional
-        ``membership(X) -> (N, r)``, the grades at the rows of ``X`` (N, n).
+        ``membership(X) -> (N, r)``, the grades at the rows of ``X`` (N, n). Default:
+        the model's :meth:`~tsfuzzy.TSModel.memberships_many` (its membership function
+        on all rows at once where it broadcasts, else row by row).
     gradient : callable, optional
         ``gradient(X) -> (N, r, n)``, the gradients of the grades at the rows of ``X``.
+        Default: :meth:`~tsfuzzy.TSModel.gradients_many`.
     box : (n,) array_like, optional
         Half-widths ``xbar`` of the box; initial states outside it raise.
     band : float, optional
