@@ -13,9 +13,12 @@ NBVAL_SANITIZE := $(if $(wildcard $(NBVAL_SANITIZE_CFG)),--nbval-sanitize-with $
 
 venv: $(STAMP)
 
+# pip installs without compiling bytecode (its compiling runs in one process, half of
+# its time here); compileall then compiles every module on all cores (-j 0).
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(VPY) || $(PY) -m venv $(VENV)
-	$(VPY) -m pip install -r requirements.txt
+	$(VPY) -m pip install --no-compile -r requirements.txt
+	$(VPY) -m compileall -q -j 0 $(VENV)/lib
 	touch $@
 
 # The tests run on TEST_WORKERS processes (pytest-xdist; "auto": one per core). Each

@@ -12,9 +12,12 @@ coefficient map (the cache is then warm, as in any later search), and reports th
 bisection (every design solved and certified; the search's final sampled decrease check
 of its best design, ``check_s``, apart) against the total of Clarabel's own time over its
 designs (target: at most 1.5), the same with the check, and per design (means); and,
-on the stabilization example, where a design's time goes (timers around the numpy
-re-evaluation, the Farkas check, the coefficient map and the solve path, over five
-more searches).
+on both models, where a design's time goes (timers around the numpy re-evaluation, the
+Farkas check, the coefficient map and the solve path, over five more searches), with
+the Farkas check's time per call split by its outcome (certified infeasible, or
+undecided), and the *certificate's floor*: ``1 + (re-evaluation + Farkas check) /
+Clarabel``, the ratio a search would have if nothing but Clarabel and the certificate
+took any time (above 1.5, the target cannot be met with the certificate as it is).
 
 Run:  .venv/bin/python benchmarks/decay_rate.py
 """
@@ -98,22 +101,42 @@ def breakdown(model: tsf.TSModel, method: str, phi: float, bracket: tuple,
         tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
                                       bracket=bracket, rtol=0.5)
     acc: dict = defaultdict(float)
+    farkas: dict = {"infeasible": [0, 0.0], "undecided": [0, 0.0]}
+    check = solve_layer._infeasibility
+
+    def split(out, *args, **kwargs):  # inside the timer of PARTS: the same calls
+        t = time.perf_counter()
+        try:
+            return check(out, *args, **kwargs)
+        finally:
+            kind = farkas["infeasible" if out.verdict == "infeasible" else "undecided"]
+            kind[0] += 1
+            kind[1] += time.perf_counter() - t
+
     n = 0
     wall = clarabel = 0.0
-    with _timed(PARTS, acc):
-        for _ in range(repeats):
-            res = tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
-                                                bracket=bracket, rtol=RTOL)
-            n += res.n_designs
-            wall += res.wall_time - res.check_time
-            clarabel += res.solve_time
+    solve_layer._infeasibility = split
+    try:
+        with _timed(PARTS, acc):
+            for _ in range(repeats):
+                res = tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
+                                                    bracket=bracket, rtol=RTOL)
+                n += res.n_designs
+                wall += res.wall_time - res.check_time
+                clarabel += res.solve_time
+    finally:
+        solve_layer._infeasibility = check
     path = PARTS[-1][0]
     out = {"Clarabel's own time": clarabel}
     out.update({label: acc[label] for label, _, _ in PARTS[:-1]})
     out[path + " without Clarabel"] = acc[path] - clarabel
     out["the rest (validation, posing, results, bisection)"] = wall - sum(acc.values())
+    certificate = acc[PARTS[0][0]] + acc[PARTS[1][0]]
     return {"method": method, "designs": n, "wall_ms": 1e3 * wall / n,
-            "parts_ms": {k: 1e3 * v / n for k, v in out.items()}}
+            "parts_ms": {k: 1e3 * v / n for k, v in out.items()},
+            "farkas_calls": {k: {"calls": c, "ms_per_call": 1e3 * t / c if c else None}
+                             for k, (c, t) in farkas.items()},
+            "certificate_floor": 1.0 + certificate / clarabel}
 
 
 def run() -> dict:
@@ -138,10 +161,11 @@ def run() -> dict:
             rows.append(row)
         out["cases"].append({"model": name, "phi": phi, "bracket": list(bracket),
                              "searches": rows})
-    name, factory, phi, bracket = CASES[0]
-    model = factory()
-    out["breakdown"] = {"model": name, "searches": [
-        breakdown(model, method, phi, bracket) for method in METHODS]}
+    out["breakdowns"] = []
+    for name, factory, phi, bracket in CASES:
+        model = factory()
+        out["breakdowns"].append({"model": name, "searches": [
+            breakdown(model, method, phi, bracket) for method in METHODS]})
     return out
 
 
@@ -161,12 +185,16 @@ def report(res: dict) -> None:
                   f"{s['per_design_wall_ms']:>7.1f} / {s['per_design_clarabel_ms']:.1f}")
     print("target: bisection wall / Clarabel <= 1.5 over a search (the compiled problem "
           "reused); per design: wall / Clarabel")
-    bd = res["breakdown"]
-    print(f"where a design's time goes ({bd['model']}, per design, ms; timers around "
-          f"each part):")
-    for s in bd["searches"]:
-        parts = ", ".join(f"{k} {v:.2f}" for k, v in s["parts_ms"].items())
-        print(f"  {s['method']:<11} {s['wall_ms']:.2f} = {parts}")
+    for bd in res["breakdowns"]:
+        print(f"where a design's time goes ({bd['model']}, per design, ms; timers around "
+              f"each part):")
+        for s in bd["searches"]:
+            parts = ", ".join(f"{k} {v:.2f}" for k, v in s["parts_ms"].items())
+            print(f"  {s['method']:<11} {s['wall_ms']:.2f} = {parts}")
+            calls = ", ".join(f"{k} {v['calls']} x {v['ms_per_call']:.2f} ms"
+                              for k, v in s["farkas_calls"].items() if v["calls"])
+            print(f"  {'':<11} Farkas checks: {calls or 'none'}; the certificate's floor "
+                  f"(1 + certificate / Clarabel): {s['certificate_floor']:.2f}")
 
 
 def main() -> None:

@@ -298,17 +298,26 @@ def _rump_shift(Z: np.ndarray) -> np.ndarray:
     Cholesky factorisation of ``Z - c I`` that runs to the end proves ``Z`` positive
     definite (Rump 2006, plus the rounding of forming ``Z - c I``)."""
     s = Z.shape[-1]
-    g = (s + 1) * _U / (1 - (s + 1) * _U)
+    g = _RUMP_G[s] if s < len(_RUMP_G) else (s + 1) * _U / (1 - (s + 1) * _U)
     diag = np.abs(np.diagonal(Z, axis1=-2, axis2=-1))
-    return (g / (1 - g)) * diag.sum(axis=-1) * 1.01 + 2 * _U * diag.max(axis=-1) \
-        + 4 * s * (2 * (s + 2) + diag.max(axis=-1)) * _ETA
+    top = diag.max(axis=-1)
+    return (g / (1 - g)) * diag.sum(axis=-1) * 1.01 + 2 * _U * top \
+        + 4 * s * (2 * (s + 2) + top) * _ETA
+
+
+#: ``(s + 1) u / (1 - (s + 1) u)`` of :func:`_rump_shift` for the small sizes ``s``
+_RUMP_G = tuple((s + 1) * _U / (1 - (s + 1) * _U) for s in range(64))
 
 
 def _all_pd(Z: np.ndarray, shift: float | np.ndarray) -> bool:
     """True if every ``Z[k] - shift I`` of the stack is proven positive definite."""
     c = shift + _rump_shift(Z)
+    s = Z.shape[-1]
+    # Z - c I, formed on the diagonal only (off it, Z - c 0 is Z: the same floats)
+    Zs = np.array(Z, dtype=float).reshape(-1, s * s)
+    Zs[:, ::s + 1] -= np.reshape(c, (-1, 1))
     try:
-        np.linalg.cholesky(Z - np.reshape(c, (-1, 1, 1)) * np.eye(Z.shape[-1]))
+        np.linalg.cholesky(Zs.reshape(-1, s, s))
     except np.linalg.LinAlgError:
         return False
     return True
@@ -411,7 +420,7 @@ def _smallest_singular(H: Any, wt: np.ndarray, err: Any,
     g = _up(gamma(H.shape[0] + 1) * float(rows.max()), H.shape[0] + H.shape[1])
     sq = err.multiply(err).multiply(wt[:, None]).sum() if sparse.issparse(err) else \
         float((err ** 2 * wt[:, None]).sum())
-    e = _up(float(np.sqrt(sq)), int(np.prod(err.shape)))
+    e = _up(math.sqrt(float(sq)), err.shape[0] * err.shape[1])
     s2 = 0.5 * float(lam[0]) - g
     if not s2 > 0:
         return 0.0
@@ -486,7 +495,7 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
            ) -> tuple[bool, dict, str]:
     """The exact certificate (see the module notes) from the multiplier entries ``zh``."""
     used = _used(coef)
-    cols = np.setdiff1d(used, redundant) if redundant.size else used
+    cols = np.setdiff1d(used, redundant, assume_unique=True) if redundant.size else used
     B = _columns(coef.H, cols)
     gram = _gram_eig(B, coef.wt) if cols.size else None
     zp = _projector(coef, cols, (B, gram) if cols.size else None)(zh)
@@ -520,7 +529,7 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
         return False, numbers, (f"a multiplier is not proven positive definite (smallest "
                                 f"eigenvalue {min_eig:.2g}, needed above {delta:.2g} "
                                 f"plus rounding)")
-    if np.any(coef.habs0 != 0):
+    if bool(coef.habs0.any()):
         c, cb = _constant(coef, zp)
         h0n = _up(float(np.sqrt(((coef.h0 ** 2 + coef.err0 ** 2) * coef.wt).sum())) * 2,
                   coef.nrows)
@@ -568,7 +577,7 @@ def _bounded(coef: Coefficients, zh: np.ndarray) -> tuple[float, tuple]:
         return float("inf"), ()
     r, rb = _pairing(coef, shifted)
     total = _up(float(np.abs(r).sum() + rb.sum()), 2 * len(r))
-    if np.any(coef.habs0 != 0):
+    if bool(coef.habs0.any()):
         c, cb = _constant(coef, shifted)
         total = _up(total - (c - cb), 2)
     mults: list[Any] = [None] * len(coef.sizes)
@@ -616,7 +625,7 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
     if not np.any(traces > 0) or traces.sum() <= 0:
         return _undecided("the dual multipliers are zero or not positive semidefinite")
     redundant = np.asarray(redundant, dtype=int).reshape(-1)
-    if not np.any(coef.strict):
+    if not coef.strict.any():
         return _undecided("every block is non-strict: a Farkas certificate needs a "
                           "strict one")
     ok, numbers, why = _exact(coef, zh, redundant)
@@ -626,7 +635,7 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
     if reduced is not None:
         rcoef, rzh, bases = reduced
         ok2, numbers2, _ = _exact(rcoef, rzh, redundant)
-        if ok2 and np.any(rcoef.strict):
+        if ok2 and rcoef.strict.any():
             # the certificate in the blocks' own coordinates: Z_k = V_k W_k V_k'
             by_label = dict(numbers2.pop("multipliers"))
             mults = []
@@ -637,7 +646,7 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
             numbers2["multipliers"] = tuple(mults)
             return FarkasCertificate(certified=True, blocks=len(bases), reduced=True,
                                      kind="exact", **numbers2)
-    homogeneous = not np.any(coef.habs0 != 0)
+    homogeneous = not bool(coef.habs0.any())
     # the bounded certificate from the best of a few suggestions; a reduced one holds for
     # the original blocks with eps / lambda_min(V_k' V_k) (F <= -m I gives
     # V' F V <= -m V' V), the bases' Gram matrices bounded with their rounding

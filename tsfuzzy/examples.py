@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -318,6 +319,8 @@ def _pendulum_terms(x1: ArrayLike) -> tuple:
 
 
 def _pendulum_compute(x1: np.ndarray) -> tuple:
+    if x1.ndim == 0:
+        return _pendulum_scalar(float(x1))
     c = PENDULUM
     s, co = np.sin(x1), np.cos(x1)
     small = np.abs(x1) < 1e-4
@@ -328,6 +331,26 @@ def _pendulum_compute(x1: np.ndarray) -> tuple:
     den = 4.0 * c["l"] / 3.0 - aml * co ** 2
     dden = 2.0 * aml * co * s
     return sinc, dsinc, s, co, den, dden, aml
+
+
+def _pendulum_scalar(v: float) -> tuple:
+    """:func:`_pendulum_compute` at one state, with ``math``: the same operations on the
+    same floats (``x ** 2`` of an array is ``x * x``, a scalar's ``co ** 2`` is ``pow``),
+    without a dozen numpy calls on 0-d arrays (a plant simulation asks for a new state
+    about a thousand times)."""
+    c = PENDULUM
+    s, co = math.sin(v), math.cos(v)
+    if abs(v) < 1e-4:
+        sinc = 1.0 - v * v / 6.0
+        dsinc = -v / 3.0 + v ** 3 / 30.0
+    else:
+        sinc = s / v
+        dsinc = (v * co - s) / (v * v)
+    aml = c["a"] * c["m"] * c["l"]
+    den = 4.0 * c["l"] / 3.0 - aml * co ** 2
+    dden = 2.0 * aml * co * s
+    f64 = np.float64
+    return f64(sinc), f64(dsinc), f64(s), f64(co), f64(den), f64(dden), aml
 
 
 def inverted_pendulum(angle: float = np.radians(88.0), velocity: float = 4.0) -> PlantExample:

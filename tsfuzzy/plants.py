@@ -341,25 +341,24 @@ def _plant_loop(plant: Plant, model: TSModel, K: np.ndarray, L: np.ndarray,
     G = model.gradients(xc)
     Kh = blend(h, K)
     u = Kh @ x
-    if plant.is_affine:
-        iterations = 1
-    else:
-        iterations = _NEWTON_ITERATIONS
-    for _ in range(iterations):
+    affine = plant.is_affine
+    for _ in range(1 if affine else _NEWTON_ITERATIONS):
         Bx = plant._input_matrix(x, u)
         drift = plant._field(x, u) - Bx @ u
         M, rhs = loop_system(G, drift, Bx, Kh, L, x)
         hdot = solve_loop(M, rhs, x, has_l)
         u_new = (Kh + blend(hdot, L)) @ x
+        if affine:  # one pass solves the loop: no convergence test
+            u = u_new
+            break
         done = np.linalg.norm(u_new - u) <= 1e-12 * (1.0 + np.linalg.norm(u_new))
         u = u_new
         if done:
             break
     else:
-        if not plant.is_affine:
-            raise AlgebraicLoopError(f"the algebraic loop of the law on the plant did not "
-                                     f"converge at x = {x} ({_NEWTON_ITERATIONS} Newton "
-                                     f"iterations)")
+        raise AlgebraicLoopError(f"the algebraic loop of the law on the plant did not "
+                                 f"converge at x = {x} ({_NEWTON_ITERATIONS} Newton "
+                                 f"iterations)")
     xdot = plant._field(x, u)
     hdot = G @ xdot
     return xdot, hdot, u, h, float(np.linalg.det(M))

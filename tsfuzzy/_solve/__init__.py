@@ -394,7 +394,7 @@ def _coefficient_run(coef: Coefficients, options: SolveOptions, rho: float | Non
         return out, duals
     out.objective = float(x[coef.nx])
     out.values = {"x": x[:coef.nx]}
-    homogeneous = not np.any(coef.habs0 != 0)  # then margins are compared at |x| <= 1
+    homogeneous = not coef.habs0.any()  # then margins are compared at |x| <= 1
     scale = max(1.0, float(np.abs(x[:coef.nx]).max(initial=0.0))) if homogeneous else 1.0
     ok, out.margin, out.message, out.block_margins = accept_coefficients(
         coef, coef.top_eigenvalues(x[:coef.nx]), margin_tol=margin_tol, tol=tol,
