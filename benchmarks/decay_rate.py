@@ -11,7 +11,8 @@ and model after two searches that compile the problem and build the certificate'
 coefficient map (the cache is then warm, as in any later search), and reports the designs, the certified bracket, and the total wall time of the
 bisection (every design solved and certified; the search's final sampled decrease check
 of its best design, ``check_s``, apart) against the total of Clarabel's own time over its
-designs (target: at most 1.5), the same with the check, and per design (means); and,
+designs (target: at most 1.5), the same with the check, and per design (means), from the
+median of ``REPEATS`` timed searches (with the smallest and largest ratio); and,
 on both models, where a design's time goes (timers around the numpy re-evaluation, the
 Farkas check, the coefficient map and the solve path, over five more searches), with
 the Farkas check's time per call split by its outcome (certified infeasible, or
@@ -37,6 +38,9 @@ from tsfuzzy._solve import problem as compiled_problem
 METHODS = ("quadratic", "global-noL", "global")
 ALPHA = 0.04
 RTOL = 1e-3
+#: Timed searches per model and method: the one of median ratio is recorded, with the
+#: smallest and largest ratio (this machine's speed drifts between runs)
+REPEATS = 5
 #: (name, model factory, phi, bracket of beta)
 CASES = (("stabilization (0, 1)", lambda: tsf.examples.stabilization_example(0.0, 1.0),
           1.0, (0.0, 10.0)),
@@ -155,7 +159,11 @@ def run() -> dict:
                 tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
                                               bracket=bracket, rtol=0.5)
             first = time.perf_counter() - t0
-            row = _search(model, method, phi, bracket)
+            runs = sorted((_search(model, method, phi, bracket) for _ in range(REPEATS)),
+                          key=lambda row: row["ratio"])
+            row = runs[len(runs) // 2]
+            row["repeats"] = REPEATS
+            row["ratio_range"] = [runs[0]["ratio"], runs[-1]["ratio"]]
             row["compiling_search_s"] = first
             row["compilations"] = tsf.problem_cache_info().misses
             rows.append(row)
@@ -182,9 +190,11 @@ def report(res: dict) -> None:
                   f"{s['best']:>8.4g} {limit:>8} {s['designs']:>7} {s['undecided']:>6} "
                   f"{s['bisection_s']:>10.3f} {s['clarabel_s']:>13.3f} {s['ratio']:>6.2f} "
                   f"{s['check_s']:>9.3f} "
-                  f"{s['per_design_wall_ms']:>7.1f} / {s['per_design_clarabel_ms']:.1f}")
+                  f"{s['per_design_wall_ms']:>7.1f} / {s['per_design_clarabel_ms']:.1f}"
+                  f"   (ratio {s['ratio_range'][0]:.2f}-{s['ratio_range'][1]:.2f} over "
+                  f"{s['repeats']} searches)")
     print("target: bisection wall / Clarabel <= 1.5 over a search (the compiled problem "
-          "reused); per design: wall / Clarabel")
+          "reused; the search of median ratio); per design: wall / Clarabel")
     for bd in res["breakdowns"]:
         print(f"where a design's time goes ({bd['model']}, per design, ms; timers around "
               f"each part):")
