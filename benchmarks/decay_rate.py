@@ -18,7 +18,9 @@ Farkas check, the coefficient map and the solve path, over five more searches), 
 the Farkas check's time per call split by its outcome (certified infeasible, or
 undecided), and the *certificate's floor*: ``1 + (re-evaluation + Farkas check) /
 Clarabel``, the ratio a search would have if nothing but Clarabel and the certificate
-took any time (above 1.5, the target cannot be met with the certificate as it is).
+took any time (above 1.5, the target cannot be met with the certificate as it is), and
+the same with Clarabel's Python interface added (the time of its run beyond its own
+``solve_time``: the data handed over and the answer read back).
 
 Run:  .venv/bin/python benchmarks/decay_rate.py
 """
@@ -33,6 +35,7 @@ import numpy as np
 
 import tsfuzzy as tsf
 import tsfuzzy._solve as solve_layer
+from tsfuzzy._solve import fast_path
 from tsfuzzy._solve import problem as compiled_problem
 
 METHODS = ("quadratic", "global-noL", "global")
@@ -70,6 +73,10 @@ PARTS = (("the numpy re-evaluation (feasible half)", solve_layer, "primal"),
           "coefficients"),
          ("the solve path (data map, Clarabel, read-back)", compiled_problem.Compiled,
           "solve"))
+#: Clarabel's run inside the solve path: its Python interface (the data handed to the
+#: solver and its answer read back) is what that run takes beyond Clarabel's solve_time.
+INTERFACE = ("Clarabel's Python interface (outside its solve_time)", fast_path,
+             "run_clarabel")
 
 
 @contextmanager
@@ -121,7 +128,7 @@ def breakdown(model: tsf.TSModel, method: str, phi: float, bracket: tuple,
     wall = clarabel = 0.0
     solve_layer._infeasibility = split
     try:
-        with _timed(PARTS, acc):
+        with _timed(PARTS + (INTERFACE,), acc):
             for _ in range(repeats):
                 res = tsf.search.largest_decay_rate(model, method, alpha=ALPHA, phi=phi,
                                                     bracket=bracket, rtol=RTOL)
@@ -130,17 +137,20 @@ def breakdown(model: tsf.TSModel, method: str, phi: float, bracket: tuple,
                 clarabel += res.solve_time
     finally:
         solve_layer._infeasibility = check
-    path = PARTS[-1][0]
+    path, iface = PARTS[-1][0], INTERFACE[0]
     out = {"Clarabel's own time": clarabel}
     out.update({label: acc[label] for label, _, _ in PARTS[:-1]})
-    out[path + " without Clarabel"] = acc[path] - clarabel
-    out["the rest (validation, posing, results, bisection)"] = wall - sum(acc.values())
+    out[iface] = acc[iface] - clarabel
+    out[path + " without Clarabel's run"] = acc[path] - acc[iface]
+    out["the rest (validation, posing, results, bisection)"] = \
+        wall - sum(acc[label] for label, _, _ in PARTS)
     certificate = acc[PARTS[0][0]] + acc[PARTS[1][0]]
     return {"method": method, "designs": n, "wall_ms": 1e3 * wall / n,
             "parts_ms": {k: 1e3 * v / n for k, v in out.items()},
             "farkas_calls": {k: {"calls": c, "ms_per_call": 1e3 * t / c if c else None}
                              for k, (c, t) in farkas.items()},
-            "certificate_floor": 1.0 + certificate / clarabel}
+            "certificate_floor": 1.0 + certificate / clarabel,
+            "floor_with_interface": 1.0 + (certificate + out[iface]) / clarabel}
 
 
 def run() -> dict:
@@ -204,7 +214,8 @@ def report(res: dict) -> None:
             calls = ", ".join(f"{k} {v['calls']} x {v['ms_per_call']:.2f} ms"
                               for k, v in s["farkas_calls"].items() if v["calls"])
             print(f"  {'':<11} Farkas checks: {calls or 'none'}; the certificate's floor "
-                  f"(1 + certificate / Clarabel): {s['certificate_floor']:.2f}")
+                  f"(1 + certificate / Clarabel): {s['certificate_floor']:.2f}, with "
+                  f"Clarabel's interface: {s['floor_with_interface']:.2f}")
 
 
 def main() -> None:
