@@ -13,8 +13,9 @@ NBVAL_SANITIZE := $(if $(wildcard $(NBVAL_SANITIZE_CFG)),--nbval-sanitize-with $
 
 venv: $(STAMP)
 
-# pip installs without compiling bytecode (its compiling runs in one process, half of
-# its time here); compileall then compiles every module on all cores (-j 0).
+# pip installs without compiling bytecode (it compiles in its one process: over a minute
+# of its three here); compileall then compiles every module on all cores (-j 0), in
+# about 40 s.
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(VPY) || $(PY) -m venv $(VENV)
 	$(VPY) -m pip install --no-compile -r requirements.txt

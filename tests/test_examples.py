@@ -116,3 +116,17 @@ def test_plant_terms_bounds_hold_on_their_range():
         h = 1e-6
         fd = (f(s[1:-1] + h) - f(s[1:-1] - h)) / (2 * h)
         np.testing.assert_allclose(df(s[1:-1]), fd, atol=1e-6, err_msg=kind)
+
+
+def test_pendulum_terms_at_one_state_are_those_of_the_batch():
+    """The pendulum's terms at one state (computed with ``math``, the path of every
+    simulation step) are the batch's (numpy on an array), small angles included."""
+    x1 = np.concatenate([np.linspace(-1.55, 1.55, 1001), np.linspace(-2e-4, 2e-4, 401),
+                         [0.0, 1e-4, -1e-4, np.nextafter(1e-4, 0.0)]])
+    batch = examples._pendulum_compute(x1)
+    for k, v in enumerate(x1):
+        one = examples._pendulum_compute(np.asarray(v))
+        for a, b in zip(one, batch, strict=True):
+            assert np.ndim(a) == 0
+            np.testing.assert_allclose(float(a), np.ravel(b)[k] if np.ndim(b) else b,
+                                       rtol=1e-15, atol=0)
