@@ -13,13 +13,9 @@ NBVAL_SANITIZE := $(if $(wildcard $(NBVAL_SANITIZE_CFG)),--nbval-sanitize-with $
 
 venv: $(STAMP)
 
-# pip installs without compiling bytecode (it compiles in its one process: over a minute
-# of its three here); compileall then compiles every module on all cores (-j 0), in
-# about 40 s.
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(VPY) || $(PY) -m venv $(VENV)
-	$(VPY) -m pip install --no-compile -r requirements.txt
-	$(VPY) -m compileall -q -j 0 $(VENV)/lib
+	$(VPY) -m pip install -r requirements.txt
 	touch $@
 
 # The tests run on TEST_WORKERS processes (pytest-xdist; "auto": one per core). Each
