@@ -125,7 +125,7 @@ def test_pendulum_terms_at_one_state_are_those_of_the_batch():
                          [0.0, 1e-4, -1e-4, np.nextafter(1e-4, 0.0)]])
     batch = examples._pendulum_compute(x1)
     for k, v in enumerate(x1):
-        one = examples._pendulum_compute(np.asarray(v))
+        one = examples._pendulum_terms(np.asarray(v))
         for a, b in zip(one, batch, strict=True):
             assert np.ndim(a) == 0
             np.testing.assert_allclose(float(a), np.ravel(b)[k] if np.ndim(b) else b,

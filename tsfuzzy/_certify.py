@@ -298,15 +298,11 @@ def _rump_shift(Z: np.ndarray) -> np.ndarray:
     Cholesky factorisation of ``Z - c I`` that runs to the end proves ``Z`` positive
     definite (Rump 2006, plus the rounding of forming ``Z - c I``)."""
     s = Z.shape[-1]
-    g = _RUMP_G[s] if s < len(_RUMP_G) else (s + 1) * _U / (1 - (s + 1) * _U)
+    g = (s + 1) * _U / (1 - (s + 1) * _U)
     diag = np.abs(np.diagonal(Z, axis1=-2, axis2=-1))
     top = diag.max(axis=-1)
     return (g / (1 - g)) * diag.sum(axis=-1) * 1.01 + 2 * _U * top \
         + 4 * s * (2 * (s + 2) + top) * _ETA
-
-
-#: ``(s + 1) u / (1 - (s + 1) u)`` of :func:`_rump_shift` for the small sizes ``s``
-_RUMP_G = tuple((s + 1) * _U / (1 - (s + 1) * _U) for s in range(64))
 
 
 def _all_pd(Z: np.ndarray, shift: float | np.ndarray) -> bool:

@@ -312,15 +312,13 @@ def _pendulum_terms(x1: ArrayLike) -> tuple:
     if x1.ndim == 0:
         key, terms = _pendulum_last  # read once: safe across threads
         if key != float(x1) or terms is None:
-            terms = _pendulum_compute(x1)
+            terms = _pendulum_scalar(float(x1))
             _pendulum_last = (float(x1), terms)
         return terms
     return _pendulum_compute(x1)
 
 
 def _pendulum_compute(x1: np.ndarray) -> tuple:
-    if x1.ndim == 0:
-        return _pendulum_scalar(float(x1))
     c = PENDULUM
     s, co = np.sin(x1), np.cos(x1)
     small = np.abs(x1) < 1e-4
@@ -335,9 +333,9 @@ def _pendulum_compute(x1: np.ndarray) -> tuple:
 
 def _pendulum_scalar(v: float) -> tuple:
     """:func:`_pendulum_compute` at one state, with ``math``: the same operations on the
-    same floats (``x ** 2`` of an array is ``x * x``, a scalar's ``co ** 2`` is ``pow``),
-    without a dozen numpy calls on 0-d arrays (a plant simulation asks for a new state
-    about a thousand times)."""
+    same floats as numpy on a 0-d array (``x ** 2`` of an array is ``x * x``, a scalar's
+    ``co ** 2`` is ``pow``), without a dozen numpy calls (a plant simulation asks for a
+    new state about a thousand times)."""
     c = PENDULUM
     s, co = math.sin(v), math.cos(v)
     if abs(v) < 1e-4:

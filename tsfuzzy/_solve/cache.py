@@ -11,10 +11,10 @@ is never dropped, so its size matters only to drop others) and the time since it
 measurement is at least ``1 / measure_share`` times what that measurement took (a walk
 of a compiled problem takes 0.05-0.3 s, and a sweep of one structure should not pay it
 at every change of its first designs: measuring then takes at most that share of the
-time the entry is used). A
-value without ``stamp`` is measured again at its 1st, 2nd, 4th, 8th, ... hit. Past
-either bound the least recently used entries are dropped, never the most recently stored
-or served one (an entry larger than the whole budget stays until the next one arrives).
+time the entry is used). A value without ``stamp`` is measured again at its 1st, 2nd,
+4th, 8th, ... hit, also only when the cache holds other entries. Past either bound the
+least recently used entries are dropped, never the most recently stored or served one
+(an entry larger than the whole budget stays until the next one arrives).
 """
 
 from __future__ import annotations
