@@ -1,7 +1,7 @@
 """Shared pytest configuration and fixtures for the tsfuzzy unit tests.
 
-* The repository root is made importable, so that ``import tsfuzzy`` works whether or
-  not the package has been installed with ``pip install -e .``.
+* ``tsfuzzy`` is imported as installed (``make venv``: an editable install); nothing puts
+  the repository on ``sys.path`` (``tests/test_wheel.py`` runs the built wheel).
 * ``design_l`` and ``design_nol``: Theorem 3's designs at the paper's parameters for the
   example of section 3.2.1, with and without the derivative gain (solved once a session).
 * ``broken_solver``: every solver call raises (Clarabel on the fast and direct paths,
@@ -9,13 +9,6 @@
 * ``own_decrease_check``: an independent sampled check of the Lyapunov decrease of a
   global design, written from the theorem, not from the package's certificate.
 """
-
-import sys
-from pathlib import Path
-
-_ROOT = str(Path(__file__).resolve().parents[1])
-if _ROOT not in sys.path:
-    sys.path.insert(0, _ROOT)
 
 import numpy as np
 import pytest
