@@ -37,6 +37,7 @@ import tsfuzzy as tsf
 import tsfuzzy._solve as solve_layer
 from tsfuzzy._solve import fast_path
 from tsfuzzy._solve import problem as compiled_problem
+from tsfuzzy.paper import examples
 
 METHODS = ("quadratic", "global-noL", "global")
 ALPHA = 0.04
@@ -45,9 +46,9 @@ RTOL = 1e-3
 #: smallest and largest ratio (this machine's speed drifts between runs)
 REPEATS = 5
 #: (name, model factory, phi, bracket of beta)
-CASES = (("stabilization (0, 1)", lambda: tsf.examples.stabilization_example(0.0, 1.0),
+CASES = (("stabilization (0, 1)", lambda: examples.stabilization_example(0.0, 1.0),
           1.0, (0.0, 10.0)),
-         ("pendulum", lambda: tsf.examples.inverted_pendulum().approximation, 5.0,
+         ("pendulum", lambda: examples.inverted_pendulum().approximation, 5.0,
           (0.0, 20.0)))
 
 

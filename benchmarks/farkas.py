@@ -33,11 +33,12 @@ import numpy as np
 
 import tsfuzzy as tsf
 from tsfuzzy import _solve
+from tsfuzzy.paper import examples
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import scaling
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 METHODS = tsf.methods.REGION_METHODS
 
 

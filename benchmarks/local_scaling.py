@@ -5,7 +5,7 @@ Models: exact sector-nonlinearity models (``tsfuzzy.sector.sector_model``) of ch
 ``x_k' = x_{k+1}`` (k < n), ``x_n' = x_1 - x_2 - ... - x_n - sum_j z_j x_{c_j} + u`` on
 the box ``|x| <= 1.5``, with ``p = log2 r`` premises ``z_j`` among ``x_1^2``,
 ``x_n^2``, ``x_2^2`` (``x_1 x_2`` as the third when n = 2), and at r = 4, n = 2 the
-double well of ``tsfuzzy.examples.double_well`` itself; ``xbar`` and ``zeta`` are the
+double well of ``tsfuzzy.paper.examples.double_well`` itself; ``xbar`` and ``zeta`` are the
 sector model's. For each size:
 
 * *first design*: the cache of compiled problems cleared and the model new, so the
@@ -32,6 +32,7 @@ import time
 import numpy as np
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 RULES = (2, 4, 8)
 STATES = (2, 3, 4)
@@ -59,7 +60,7 @@ def chain_model(r: int, n: int) -> tsf.sector.SectorModel:
     """The sector model of the chain with ``log2 r`` premises (the double well at
     r = 4, n = 2)."""
     if (r, n) == (4, 2):
-        return tsf.examples.double_well(HALF_WIDTH).sector
+        return examples.double_well(HALF_WIDTH).sector
     p = r.bit_length() - 1
     if 2 ** p != r:
         raise ValueError(f"r must be a power of two, got {r}")

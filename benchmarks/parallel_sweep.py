@@ -27,6 +27,7 @@ import numpy as np
 
 import tsfuzzy as tsf
 from tsfuzzy import regions
+from tsfuzzy.paper import examples
 
 ALPHA, PHI = 0.04, 1.0
 
@@ -46,7 +47,7 @@ def run(side: int = 21, workers: int = 2) -> dict:
     """Run the sweep both ways; return the figures as a dict."""
     a = np.linspace(0.0, 10.0, side)
     b = np.linspace(1.0, 2.0, side)
-    family = tsf.examples.stabilization_example
+    family = examples.stabilization_example
     kw = {"alpha": ALPHA, "phi": PHI, "certify": True}
 
     tsf.clear_problem_cache()

@@ -57,6 +57,7 @@ import numpy as np
 from scipy import io as sio
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 HERE = Path(__file__).resolve().parent
 PEER = HERE / "peer"
@@ -66,7 +67,7 @@ import scaling
 METHODS = tsf.methods.REGION_METHODS
 UNDECIDED = tsf.results.UNDECIDED
 ALPHA, PHI = 0.04, 1.0
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 #: a of the frontier test points, and the step from the certified frontier in b
 FRONTIER_A = (0.0, 10.0)
 FRONTIER_STEP = 0.02

@@ -17,6 +17,7 @@ import numpy as np
 
 import tsfuzzy as tsf
 from tsfuzzy import _solve
+from tsfuzzy.paper import examples
 
 
 def run(points: int = 400) -> dict:
@@ -45,13 +46,13 @@ def _sweep(points: int) -> dict:
 
     tsf.clear_problem_cache()
     t0 = time.perf_counter()
-    first = tsf.design_global(tsf.examples.stabilization_example(*grid[0]), alpha=0.04, phi=1.0)
+    first = tsf.design_global(examples.stabilization_example(*grid[0]), alpha=0.04, phi=1.0)
     compile_s = time.perf_counter() - t0
 
     wall, clarabel, feasible = [], [], 0
     t_all = time.perf_counter()
     for a, b in grid[1:]:
-        d = tsf.design_global(tsf.examples.stabilization_example(a, b), alpha=0.04, phi=1.0)
+        d = tsf.design_global(examples.stabilization_example(a, b), alpha=0.04, phi=1.0)
         wall.append(d.wall_time)
         clarabel.append(d.solve_time)
         feasible += d.feasible

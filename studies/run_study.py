@@ -11,31 +11,31 @@ own ``tsfuzzy`` first on ``PYTHONPATH``, as ``make benchmarks`` does:
    thread, where this process lets OpenBLAS use every core), then on a fresh two-worker
    ``LocalCluster``; the three wall times, the load average along each run, every
    worker's resident size through the run, and whether every verdict of the serial and
-   the two-worker runs agrees. On a cluster, :func:`tsfuzzy.study.run_study` hands each
+   the two-worker runs agrees. On a cluster, :func:`tsfuzzy.paper.study.run_study` hands each
    worker every model of one size at a time, so that each structure is compiled by one
    worker;
-2. **the study**: every model of :class:`tsfuzzy.study.StudyConfig` (``--models-per-size``
+2. **the study**: every model of :class:`tsfuzzy.paper.study.StudyConfig` (``--models-per-size``
    of each size) on a two-worker ``LocalCluster``, with a progress bar. Each finished
    model's rows are appended to ``studies/<table>.partial.csv`` in this working tree, so
    that an interrupted run, started again at the same commit, resumes there and redoes
    no finished model (``--fresh`` starts over);
 3. **the record**: the table, sorted, as ``studies/<table>.csv.gz``
-   (:data:`tsfuzzy.study.COLUMNS`), and the population's record: commit, date, machine,
+   (:data:`tsfuzzy.paper.study.COLUMNS`), and the population's record: commit, date, machine,
    versions and load, the population and the configuration, the timings, the workers'
-   resident sizes along the run, and :func:`tsfuzzy.study.summarize` of the table. No
+   resident sizes along the run, and :func:`tsfuzzy.paper.study.summarize` of the table. No
    path of the machine is recorded.
 
 Two populations (``--population``), each with its own table and record side by side:
 
-* ``random`` (default): :func:`tsfuzzy.examples.random_model`, r = 2, 3, 4, 112 models
+* ``random`` (default): :func:`tsfuzzy.paper.examples.random_model`, r = 2, 3, 4, 112 models
   of each size (2016); ``studies/random_models.csv.gz`` and ``studies/record.json``
   (what chapter 9 reads);
-* ``plants``: the sector models of :func:`tsfuzzy.examples.random_plant`, r = 2, 4, 8
+* ``plants``: the sector models of :func:`tsfuzzy.paper.examples.random_plant`, r = 2, 4, 8
   (p = 1, 2, 3 premise variables), 56 models of each size (1008);
   ``studies/plant_models.csv.gz`` and ``studies/plant_record.json``.
 
 Both have n = 2, 3, 4 and m = 1, 2, and the grid and searches of
-:class:`tsfuzzy.study.StudyConfig` (``alpha`` in {0.04, 0.1, 1}, ``phi`` in {0.1, 1,
+:class:`tsfuzzy.paper.study.StudyConfig` (``alpha`` in {0.04, 0.1, 1}, ``phi`` in {0.1, 1,
 10}); each record names its ``population`` and holds its whole configuration.
 
 ``--rules`` replaces the population's numbers of rules (the record holds the
@@ -108,7 +108,7 @@ def config(population: str, models_per_size: int | None = None,
            rules: tuple[int, ...] | None = None):
     """The population's study configuration (its own models per size and rule counts by
     default)."""
-    from tsfuzzy import study
+    from tsfuzzy.paper import study
 
     spec = dict(POPULATIONS[population])
     if models_per_size is not None:
@@ -154,7 +154,7 @@ def _load() -> list[float]:
 
 
 def _verdicts(rows: list[dict]) -> dict:
-    from tsfuzzy.study import row_key
+    from tsfuzzy.paper.study import row_key
 
     return {row_key(r): r["verdict"] for r in rows}
 
@@ -208,7 +208,7 @@ def _sorted(rows: list[dict], methods: tuple) -> list[dict]:
 def memory_growth(cfg, n_models: int) -> dict:
     """Resident size of this process along ``n_models`` models of the largest size."""
     import tsfuzzy
-    from tsfuzzy import study
+    from tsfuzzy.paper import study
 
     size = cfg.sizes[-1]
     rss = []
@@ -228,7 +228,7 @@ def memory_growth(cfg, n_models: int) -> dict:
 def speedup(cfg, k: int, workers: int, one_worker: bool = True) -> dict:
     """The slice of ``k`` models of each size serially, on one worker and on
     ``workers``: wall times, load, memory, and whether the verdicts agree."""
-    from tsfuzzy import study
+    from tsfuzzy.paper import study
 
     tasks = [t for t in cfg.tasks() if t[0] < cfg.first_seed + k]
     tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-slice-"))
@@ -276,7 +276,7 @@ def cost(cfg, k: int, workers: int) -> dict:
     even). Clarabel's own share of the grid designs' wall time (the searches record no
     solve time) gives what is left when every line of Python costs nothing: the floor.
     """
-    from tsfuzzy import study
+    from tsfuzzy.paper import study
 
     tasks = [t for t in cfg.tasks() if t[0] < cfg.first_seed + k]
     tmp = Path(tempfile.mkdtemp(prefix="tsfuzzy-cost-"))
@@ -322,7 +322,7 @@ def cost(cfg, k: int, workers: int) -> dict:
 def run_here(args: argparse.Namespace) -> None:
     """Run in this checkout (a clean clone); write the outputs to ``args.out``."""
     import tsfuzzy
-    from tsfuzzy import study
+    from tsfuzzy.paper import study
 
     repo = HERE.parent
     if not Path(tsfuzzy.__file__).resolve().is_relative_to(repo):

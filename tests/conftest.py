@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 PAPER_WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
 PAPER_WITHOUT_L = {"alpha": 0.016, "phi": 12.0, "mu": None, "derivative_gain": False}
@@ -37,13 +38,13 @@ def broken_solver(monkeypatch):
 
 @pytest.fixture(scope="session")
 def design_l():
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     return tsf.design_local(ex.model, xbar=ex.xbar, zeta=ex.zeta, **PAPER_WITH_L)
 
 
 @pytest.fixture(scope="session")
 def design_nol():
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     return tsf.design_local(ex.model, xbar=ex.xbar, zeta=ex.zeta, **PAPER_WITHOUT_L)
 
 

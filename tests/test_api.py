@@ -1,10 +1,12 @@
-"""The public API: one home per name, the old import paths kept with a warning.
+"""The public API: one home per name, and no old import path left.
 
 * No public name is in the ``__all__`` of two public submodules (``tsfuzzy/__init__.py``
   re-exports, which is fine), and every name of an ``__all__`` exists.
-* Every name that moved still imports from its old module, with a ``DeprecationWarning``
-  that names the new home, and is the object of the new home.
-* No public submodule has a module ``__getattr__`` other than the deprecation one.
+* The names that moved before 0.2.0 are gone from their old modules (0.1.0, which
+  served them with a warning, was never released): asking for one is an
+  ``AttributeError``, and no public submodule has a module ``__getattr__``.
+* The top level names the library only: the companion (``tsfuzzy.paper``) is neither
+  among its names nor loaded by ``import tsfuzzy``.
 * One result vocabulary: every result with a pass/fail says ``ok`` and ``message``;
   counts are ``n_*``, timings ``wall_time`` / ``solve_time``.
 """
@@ -14,31 +16,39 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import pkgutil
+import subprocess
+import sys
 import typing
 from collections import defaultdict
 
 import pytest
 
 import tsfuzzy as tsf
+import tsfuzzy.paper
+from tsfuzzy.paper import examples
 
 PUBLIC = sorted(m.name for m in pkgutil.iter_modules(tsf.__path__)
-                if not m.name.startswith("_"))
+                if not m.name.startswith("_") and not m.ispkg)
+COMPANION = sorted(m.name for m in pkgutil.iter_modules(tsf.paper.__path__))
 
-#: (old module, name, new home "module:attribute" or None when the value is not an
-#: attribute of one module)
+#: (old module, name, its home now) of the names that moved before 0.2.0
 MOVED = [
-    ("designs", "DecreaseCheck", "results:DecreaseCheck"),
-    ("designs", "check_decrease", "certificates:check_decrease"),
-    ("designs", "evaluate_blocks", "certificates:evaluate_blocks"),
-    ("local", "evaluate_local_blocks", "certificates:evaluate_local_blocks"),
-    ("local", "gain_form_margins", "certificates:gain_form_margins"),
+    ("designs", "DecreaseCheck", "results"),
+    ("designs", "check_decrease", "checks"),
+    ("designs", "evaluate_blocks", "certificates"),
+    ("local", "evaluate_local_blocks", "certificates"),
+    ("local", "gain_form_margins", "certificates"),
     ("local", "SOLVER_DEFAULTS", None),
-    ("doa", "AuditResult", "results:AuditResult"),
-    ("doa", "audit", "certificates:audit"),
-    ("doa", "lyapunov_derivative", "certificates:lyapunov_derivative"),
-    ("regions", "METHODS", "methods:REGION_METHODS"),
-    ("regions", "design_method", "designs:design_method"),
-    ("results", "VERDICTS", "results:DESIGN_VERDICTS"),
+    ("doa", "AuditResult", "results"),
+    ("doa", "audit", "checks"),
+    ("doa", "lyapunov_derivative", "checks"),
+    ("certificates", "audit", "checks"),
+    ("certificates", "check_decrease", "checks"),
+    ("plants", "simulate_plant", "plant_simulation"),
+    ("plants", "PlantSimulation", "plant_simulation"),
+    ("regions", "METHODS", None),
+    ("regions", "design_method", "designs"),
+    ("results", "VERDICTS", None),
 ]
 
 
@@ -70,47 +80,59 @@ def test_top_level_names_come_from_one_submodule_each():
 
 
 @pytest.mark.parametrize("old, name, new", MOVED)
-def test_moved_names_still_import_with_a_warning(old, name, new):
+def test_moved_names_are_gone_from_their_old_module(old, name, new):
     mod = importlib.import_module(f"tsfuzzy.{old}")
-    assert name not in mod.__all__
-    with pytest.warns(DeprecationWarning, match=f"tsfuzzy.{old}.{name} is deprecated"):
-        value = getattr(mod, name)
-    if new is not None:
-        home, attr = new.split(":")
-        assert value is getattr(importlib.import_module(f"tsfuzzy.{home}"), attr)
-    with pytest.warns(DeprecationWarning):  # the from-import form asks the same hook
+    with pytest.raises(AttributeError, match="no attribute"):
+        getattr(mod, name)
+    with pytest.raises(ImportError):
         exec(f"from tsfuzzy.{old} import {name}", {})  # noqa: S102 - a fixed statement
+    if new is not None:
+        assert name in importlib.import_module(f"tsfuzzy.{new}").__all__
 
 
-def test_old_solver_defaults_are_the_defaults_in_use():
-    with pytest.warns(DeprecationWarning, match="solver_options"):
-        old = tsf.local.SOLVER_DEFAULTS
-    assert old == {"max_step_fraction": 0.95}
-
-
-def test_unknown_names_still_raise_attribute_error():
-    for name in PUBLIC:
+def test_no_module_getattr():
+    for name in PUBLIC + [f"paper.{m}" for m in COMPANION]:
         mod = importlib.import_module(f"tsfuzzy.{name}")
-        with pytest.raises(AttributeError, match="no attribute"):
-            mod.no_such_name  # noqa: B018
+        assert "__getattr__" not in vars(mod), name
 
 
-def test_only_deprecation_hooks():
-    for name in PUBLIC:
-        hook = getattr(importlib.import_module(f"tsfuzzy.{name}"), "__getattr__", None)
-        if hook is not None:
-            assert hook.__module__ == "tsfuzzy._deprecated", name
+def test_the_top_level_names_the_library_only():
+    assert "paper" not in tsf.__all__
+    for name in COMPANION:
+        assert name not in tsf.__all__, name
+    code = ("import sys, tsfuzzy; "
+            "print(sorted(m for m in sys.modules if m.startswith('tsfuzzy.paper')))")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                         text=True).stdout.strip()
+    assert out == "[]", out
+
+
+def test_the_companion_modules_have_an_all():
+    assert COMPANION == ["examples", "readings", "study", "verdicts"]
+    for name in COMPANION:
+        mod = importlib.import_module(f"tsfuzzy.paper.{name}")
+        for public in mod.__all__:
+            assert hasattr(mod, public), (name, public)
 
 
 # -- one result vocabulary (book/api.md, "Results") -------------------------------------
 
 def _result_classes():
-    from tsfuzzy import ensemble, plants, readings, regions, results, search, sector, simulation
+    from tsfuzzy import (
+        ensemble,
+        plant_simulation,
+        regions,
+        results,
+        search,
+        sector,
+        simulation,
+    )
+    from tsfuzzy.paper import readings
     return {
         "pass_fail": [results.Design, results.LocalDesign, results.FarkasCertificate,
                       results.AnswerCheck, results.LMIVerdict,
                       results.DecreaseCheck, results.AuditResult,
-                      simulation.SimulationResult, plants.PlantSimulation,
+                      simulation.SimulationResult, plant_simulation.PlantSimulation,
                       search.AlphaSearch, search.PhiSearch, search.DoaSearch],
         "measurement": [regions.FeasibilityGrid, regions.Frontier, tsf.doa.LevelSet,
                         tsf.doa.AreaStudy, ensemble.Basin, ensemble.EnsembleResult,
@@ -141,9 +163,9 @@ def test_counts_and_timings_are_named_alike():
 
 
 def test_the_vocabulary_agrees_with_the_old_names():
-    d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0))
     assert d.ok is d.feasible is True and d.verdict == "feasible"
-    bad = tsf.design_global(tsf.examples.stabilization_example(10.0, 2.0), alpha=0.04, phi=1.0)
+    bad = tsf.design_global(examples.stabilization_example(10.0, 2.0), alpha=0.04, phi=1.0)
     assert bad.ok is False and bad.infeasibility.ok is bad.infeasibility.certified is True
     check = tsf.check_decrease(d, n_samples=5)
     assert check.ok and check.message == ""

@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import certificates, doa
+from tsfuzzy import certificates, checks, doa
 from tsfuzzy import simulation as sim
+from tsfuzzy.paper import examples
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 MODEL = EX.model
 ALPHA, PHI = 0.04, 1.0
 METHODS = tsf.methods.REGION_METHODS
@@ -30,7 +31,7 @@ GRID = list(itertools.product((0.0, 5.0, 10.0), (1.0, 1.25, 1.5, 1.75, 2.0)))
 @pytest.fixture(scope="module")
 def grid_designs():
     """Every method at every grid point of the paper's example."""
-    return {(a, b, m): tsf.designs.design_method(m, tsf.examples.stabilization_example(a, b),
+    return {(a, b, m): tsf.designs.design_method(m, examples.stabilization_example(a, b),
                                                  alpha=ALPHA, phi=PHI)
             for a, b in GRID for m in METHODS}
 
@@ -100,7 +101,7 @@ def test_gain_form_is_the_congruence_of_the_lmi_form(design_l):
 # -- the audit of a local design --------------------------------------------------------------
 
 def test_audit_passes_the_design_without_L(design_nol):
-    a = certificates.audit(MODEL, design_nol, phi=12.0, xbar=EX.xbar, n_points=1500)
+    a = checks.audit(MODEL, design_nol, phi=12.0, xbar=EX.xbar, n_points=1500)
     assert a.ok
     assert a.max_vdot < 0 and a.max_vdot_rate < 0 and a.share_vdot == 0
     assert np.all(a.max_abs_hdot <= 12.0)
@@ -109,7 +110,7 @@ def test_audit_passes_the_design_without_L(design_nol):
 
 
 def test_audit_passes_the_design_with_L(design_l):
-    a = certificates.audit(MODEL, design_l.K, design_l.L, design_l.P, phi=28.5, mu=0.83,
+    a = checks.audit(MODEL, design_l.K, design_l.L, design_l.P, phi=28.5, mu=0.83,
                   xbar=EX.xbar, n_points=1500)
     assert a.ok
     assert np.all(a.min_loop_factor >= 0.83)
@@ -118,19 +119,19 @@ def test_audit_passes_the_design_with_L(design_l):
 def test_audit_flags_a_bad_design(design_nol):
     # the same P with the gains reversed: V increases somewhere
     bad = sim.Gains(K=-design_nol.K, L=design_nol.L, P=design_nol.P)
-    a = certificates.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=1500)
+    a = checks.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=1500)
     assert not a.ok
     assert a.share_vdot > 0 and a.max_vdot > 0
 
 
 def test_audit_flags_a_too_small_phi(design_nol):
-    a = certificates.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=500)
+    a = checks.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=500)
     assert not a.ok and a.share_hdot > 0
     assert a.share_vdot == 0
 
 
 def test_audit_flags_mu(design_l):
-    a = certificates.audit(MODEL, design_l, phi=28.5, mu=0.99, xbar=EX.xbar, n_points=500)
+    a = checks.audit(MODEL, design_l, phi=28.5, mu=0.99, xbar=EX.xbar, n_points=500)
     assert not a.ok and a.share_mu > 0
 
 
@@ -138,37 +139,37 @@ def test_lyapunov_derivative_matches_a_finite_difference(design_l):
     dt = 1e-4
     res = sim.simulate(MODEL, design_l, [0.6, -0.8], (0.0, 2 * dt), t_eval=[0, dt, 2 * dt])
     V = doa.lyapunov_values(MODEL, design_l, res.x)
-    vdot = certificates.lyapunov_derivative(MODEL, design_l, X=res.x[1:2])[0]
+    vdot = checks.lyapunov_derivative(MODEL, design_l, X=res.x[1:2])[0]
     assert (V[2] - V[0]) / (2 * dt) == pytest.approx(vdot, rel=1e-4)
 
 
 def test_audit_bad_input(design_l):
     with pytest.raises(ValueError, match="phi"):
-        certificates.audit(MODEL, design_l, xbar=EX.xbar)
+        checks.audit(MODEL, design_l, xbar=EX.xbar)
     with pytest.raises(ValueError, match="mu"):
-        certificates.audit(MODEL, design_l, phi=28.5, mu=1.5, xbar=EX.xbar)
+        checks.audit(MODEL, design_l, phi=28.5, mu=1.5, xbar=EX.xbar)
     with pytest.raises(ValueError, match="xbar"):
-        certificates.audit(MODEL, design_l, phi=28.5, xbar=[-1.0, 1.0])
+        checks.audit(MODEL, design_l, phi=28.5, xbar=[-1.0, 1.0])
     with pytest.raises(ValueError, match="either a Design"):
-        certificates.audit(MODEL, design_l, design_l.L, phi=28.5, xbar=EX.xbar)
+        checks.audit(MODEL, design_l, design_l.L, phi=28.5, xbar=EX.xbar)
     with pytest.raises(ValueError, match="K must have shape"):
-        certificates.audit(MODEL, design_l.K[0], design_l.L, design_l.P, phi=28.5, xbar=EX.xbar)
+        checks.audit(MODEL, design_l.K[0], design_l.L, design_l.P, phi=28.5, xbar=EX.xbar)
 
 
 def test_audit_returns_the_failing_points(design_nol, design_l):
-    ok = certificates.audit(MODEL, design_l, phi=28.5, mu=0.83, xbar=EX.xbar, n_points=500)
+    ok = checks.audit(MODEL, design_l, phi=28.5, mu=0.83, xbar=EX.xbar, n_points=500)
     assert ok.points.shape == (ok.n_points, 2)
     assert set(ok.failing) == {"vdot", "hdot", "mu", "loop", "P"}
     assert ok.failing_points().shape == (0, 2)
     bad = sim.Gains(K=-design_nol.K, L=design_nol.L, P=design_nol.P)
-    a = certificates.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=500)
+    a = checks.audit(MODEL, bad, phi=12.0, xbar=EX.xbar, n_points=500)
     pts = a.failing_points("vdot")
     assert len(pts) == round(a.share_vdot * (a.n_points - a.loop_failures))
     # the failing points really have Vdot >= 0, the others < 0
-    vdot = certificates.lyapunov_derivative(MODEL, bad, X=a.points)
+    vdot = checks.lyapunov_derivative(MODEL, bad, X=a.points)
     np.testing.assert_array_equal(vdot >= 0, a.failing["vdot"])
     assert np.all(np.isin(pts, a.points))
-    small_phi = certificates.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=300)
+    small_phi = checks.audit(MODEL, design_nol, phi=1.0, xbar=EX.xbar, n_points=300)
     hd = small_phi.failing_points("hdot")
     assert len(hd) > 0 and len(small_phi.failing_points()) >= len(hd)
     with pytest.raises(ValueError, match="check"):

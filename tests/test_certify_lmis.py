@@ -19,6 +19,7 @@ import pytest
 import tsfuzzy as tsf
 from tsfuzzy import _solve
 from tsfuzzy._solve.expressions import lmi_system
+from tsfuzzy.paper import examples
 
 STABLE = np.array([[0.0, 1.0], [-2.0, -3.0]])     # eigenvalues -1, -2
 UNSTABLE = np.array([[1.0, 1.0], [0.0, -1.0]])    # eigenvalue 1
@@ -192,7 +193,7 @@ def quadratic_pdc(model):
 
 @pytest.mark.parametrize("a,b", [(0.0, 1.0), (8.0, 1.2), (0.0, 1.5), (10.0, 2.0)])
 def test_hand_written_quadratic_pdc_gives_the_designs_verdict(a, b):
-    model = tsf.examples.stabilization_example(a, b)
+    model = examples.stabilization_example(a, b)
     d = tsf.design_quadratic(model)
     _, _, blocks = quadratic_pdc(model)
     v = tsf.certify_lmis(blocks)
@@ -209,7 +210,7 @@ def test_hand_written_quadratic_pdc_gives_the_designs_verdict(a, b):
 def test_quadratic_pdc_with_a_users_input_bound():
     # |u| = |K x| <= mu on the ellipsoid {x' X^-1 x <= 1}, which holds x0:
     # [[X, M_j'], [M_j, mu^2]] >= 0 and [[1, x0'], [x0, X]] >= 0 (non-strict, constants)
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     X, M, blocks = quadratic_pdc(model)
     x0 = np.array([0.05, 0.0])
 

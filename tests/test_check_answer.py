@@ -14,9 +14,10 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy.certificates import check_answer
+from tsfuzzy.paper import examples
 
 ALPHA, PHI = 0.04, 1.0
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 METHODS = tsf.methods.REGION_METHODS
 
 

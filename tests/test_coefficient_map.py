@@ -11,6 +11,7 @@ import tsfuzzy as tsf
 from tsfuzzy import _solve
 from tsfuzzy._bilinear import BilinearMap, NotBilinear, Sym, bilinear_blocks
 from tsfuzzy._coefficients import CoefficientMap, Coefficients
+from tsfuzzy.paper import examples
 
 
 def _form(method: str, model: tsf.TSModel, phi: float) -> _solve.Formulation:
@@ -23,11 +24,11 @@ def _form(method: str, model: tsf.TSModel, phi: float) -> _solve.Formulation:
 @pytest.mark.parametrize("method", ["global", "global-noL", "nullsum", "quadratic"])
 @pytest.mark.parametrize("seed,r,n", [(4, 3, 2), (1, 2, 3)])
 def test_bilinear_map_equals_the_evaluation_and_bounds_its_rounding(method, seed, r, n):
-    model = tsf.examples.random_model(seed, r, n, 1)
+    model = examples.random_model(seed, r, n, 1)
     f = _form(method, model, 0.7)
     bmap = BilinearMap(f.method, f.data, f.parameters, f.r, f.n, f.m)
     # at other data of the same structure (a random model, its vertex products)
-    other = tsf.examples.random_model(seed + 100, r, n, 1)
+    other = examples.random_model(seed + 100, r, n, 1)
     data = tsf.methods.model_data(other, 0.3 if method != "quadratic" else None)
     if "weights" in f.data:
         data.update(vertices=f.data["vertices"], weights=tsf.lmis.vertex_products(
@@ -57,7 +58,7 @@ def test_a_parameter_used_otherwise_is_not_bilinear():
                 lambda: s + s, lambda: bool(s[1])):
         with pytest.raises(NotBilinear):
             bad()
-    model = tsf.examples.random_model(4, 3, 2, 1)
+    model = examples.random_model(4, 3, 2, 1)
     f = _form("global", model, 0.7)
 
     class Squared:  # blocks quadratic in a parameter: alpha * alpha * R
@@ -72,7 +73,7 @@ def test_a_parameter_used_otherwise_is_not_bilinear():
 
 
 def test_a_phi_sweep_is_served_by_one_map():
-    model = tsf.examples.random_model(4, 3, 2, 1)
+    model = examples.random_model(4, 3, 2, 1)
     tsf.clear_problem_cache()
     designs = [tsf.design_global(model, alpha=0.04, phi=p) for p in np.geomspace(0.1, 3, 6)]
     assert all(d.verdict == "infeasible" for d in designs)
@@ -217,7 +218,7 @@ def test_every_operation_is_mapped_with_bounds_that_hold_exactly():
 
 
 def test_theorem2_map_bounds_hold_in_rational_arithmetic():
-    model = tsf.examples.random_model(3, 2, 2, 1)
+    model = examples.random_model(3, 2, 2, 1)
     f = _form("global", model, 0.7)
     bmap = BilinearMap(f.method, f.data, f.parameters, f.r, f.n, f.m)
     got = bmap(f.data)
@@ -229,7 +230,7 @@ def test_theorem2_map_bounds_hold_in_rational_arithmetic():
 def test_theta_reads_the_entries_in_the_map_order():
     from tsfuzzy._coefficients import data_at
 
-    model = tsf.examples.random_model(4, 3, 2, 1)
+    model = examples.random_model(4, 3, 2, 1)
     f = _form("global", model, 0.7)
     bmap = BilinearMap(f.method, f.data, f.parameters, f.r, f.n, f.m)
 
@@ -267,7 +268,7 @@ def test_layout_is_the_zero_coefficients():
 def test_the_evaluation_memo_is_per_thread():
     import threading
 
-    model = tsf.examples.random_model(4, 3, 2, 1)
+    model = examples.random_model(4, 3, 2, 1)
     f = _form("global", model, 0.7)
     ref = BilinearMap(f.method, f.data, f.parameters, f.r, f.n, f.m)(f.data)
     out = []

@@ -19,6 +19,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 ALPHA = 0.04
 PHI = 1.0
@@ -48,7 +49,7 @@ def grid_designs():
     """Every method at every grid point of the paper's example."""
     out = {}
     for a, b in GRID:
-        model = tsf.examples.stabilization_example(a, b)
+        model = examples.stabilization_example(a, b)
         for method in METHODS:
             out[(a, b, method)] = design(method, model)
     return out
@@ -71,12 +72,12 @@ def recomputed_margin(d: tsf.Design, phi=None) -> float:
 # -- the paper's example ----------------------------------------------------------------------
 
 def test_quadratic_feasible_at_a0_b1():
-    d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0))
     assert d.feasible, d.message
 
 
 def test_quadratic_infeasible_at_a0_b1_5():
-    d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.5))
+    d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.5))
     assert not d.feasible
 
 
@@ -106,14 +107,14 @@ def test_bounded_objectives_are_ordered(grid_designs, a, b):
 @pytest.mark.parametrize("a,b", [(0.0, 1.25), (5.0, 1.5), (10.0, 1.5)])
 def test_smaller_derivative_bounds_are_easier(a, b):
     # D_p(phi) grows with phi and M_ijl is affine in the vertex, so t* is monotone in phi.
-    model = tsf.examples.stabilization_example(a, b)
+    model = examples.stabilization_example(a, b)
     t = [tsf.design_global(model, alpha=ALPHA, phi=phi).objective for phi in (0.0, 0.5, 1.0, 2.0)]
     assert all(t1 <= t2 + 1e-7 for t1, t2 in itertools.pairwise(t)), t
 
 
 def test_zero_derivative_bound():
     # phi = 0: the polytope is the single point hdot = 0 (the all-zero vertex).
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     for d in (tsf.design_global(model, alpha=ALPHA, phi=0.0),
               tsf.design_global(model, alpha=ALPHA, phi=0.0, derivative_gain=False),
               tsf.design_flf_nullsum(model, alpha=ALPHA, phi=0.0)):
@@ -156,7 +157,7 @@ def test_block_margins_cover_every_block(grid_designs, method):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_infeasible_design_reports_without_raising(method):
-    d = design(method, tsf.examples.stabilization_example(0.0, 2.0))
+    d = design(method, examples.stabilization_example(0.0, 2.0))
     assert isinstance(d, tsf.Design)
     assert d.feasible is False
     assert isinstance(d.message, str) and d.message
@@ -244,7 +245,7 @@ def test_control_checks_shapes(grid_designs):
 
 
 def test_control_uses_model_memberships():
-    base = tsf.examples.stabilization_example(0.0, 1.0)
+    base = examples.stabilization_example(0.0, 1.0)
 
     def membership(x):
         s = np.tanh(x[0])
@@ -269,7 +270,7 @@ def test_derivative_gain_changes_the_control(grid_designs):
 # -- asymmetric bounds ---------------------------------------------------------------------------
 
 def test_asymmetric_bounds(own_decrease_check):
-    model = tsf.examples.stabilization_example(5.0, 1.25)
+    model = examples.stabilization_example(5.0, 1.25)
     lower, upper = [-1.0, -0.5], [0.5, 1.0]
     d = tsf.design_global(model, alpha=ALPHA, lower=lower, upper=upper)
     assert isinstance(d, tsf.Design) and d.method == "global"
@@ -282,7 +283,7 @@ def test_asymmetric_bounds(own_decrease_check):
 
 
 def test_symmetric_bounds_equal_lower_upper_form():
-    model = tsf.examples.stabilization_example(5.0, 1.25)
+    model = examples.stabilization_example(5.0, 1.25)
     d1 = tsf.design_global(model, alpha=ALPHA, phi=0.8)
     d2 = tsf.design_global(model, alpha=ALPHA, lower=-0.8, upper=0.8)
     assert_allclose(d1.vertices, d2.vertices)
@@ -328,8 +329,8 @@ def test_three_rule_model_runs_through_every_design(model_r3, method, own_decrea
 
 @pytest.mark.parametrize("method", METHODS)
 def test_resolve_matches_fresh_build(method):
-    p1 = tsf.examples.stabilization_example(0.0, 1.0)
-    p2 = tsf.examples.stabilization_example(5.0, 1.25)
+    p1 = examples.stabilization_example(0.0, 1.0)
+    p2 = examples.stabilization_example(5.0, 1.25)
     tsf.clear_problem_cache()
     design(method, p1)
     reused = design(method, p2)  # same structure: the compiled problem is re-solved
@@ -345,7 +346,7 @@ def test_resolve_matches_fresh_build(method):
 def test_resolve_with_new_alpha_and_phi_uses_new_values():
     # alpha and phi are parameters of the compiled problem: a second call with other
     # values must not return the first call's answer.
-    model = tsf.examples.stabilization_example(10.0, 1.5)
+    model = examples.stabilization_example(10.0, 1.5)
     tsf.clear_problem_cache()
     first = tsf.design_flf_nullsum(model, alpha=ALPHA, phi=1.0)
     second = tsf.design_flf_nullsum(model, alpha=ALPHA, phi=0.05)
@@ -357,8 +358,8 @@ def test_resolve_with_new_alpha_and_phi_uses_new_values():
 
 
 def test_problem_cache_info_counts_compilations_and_reuses():
-    p1 = tsf.examples.stabilization_example(0.0, 1.0)
-    p2 = tsf.examples.stabilization_example(5.0, 1.25)
+    p1 = examples.stabilization_example(0.0, 1.0)
+    p2 = examples.stabilization_example(5.0, 1.25)
     tsf.clear_problem_cache()
     assert tsf.problem_cache_info()[:3] == (0, 0, 0)
     tsf.design_global(p1, alpha=ALPHA, phi=PHI)
@@ -377,7 +378,7 @@ def test_problem_cache_info_counts_compilations_and_reuses():
 @pytest.mark.parametrize("max_iter", [0, 1])
 @pytest.mark.parametrize("method", ["quadratic", "global"])
 def test_iteration_limit_returns_infeasible_design(method, max_iter):
-    d = design(method, tsf.examples.stabilization_example(0.0, 1.0),
+    d = design(method, examples.stabilization_example(0.0, 1.0),
                solver_options={"max_iter": max_iter})
     assert isinstance(d, tsf.Design)
     assert d.feasible is False
@@ -387,7 +388,7 @@ def test_iteration_limit_returns_infeasible_design(method, max_iter):
 @pytest.mark.parametrize("method", METHODS)
 def test_solver_exception_becomes_solver_error(method, broken_solver):
     # a solver that raises: the design must not let the exception through
-    d = design(method, tsf.examples.stabilization_example(0.0, 1.0))
+    d = design(method, examples.stabilization_example(0.0, 1.0))
     assert isinstance(d, tsf.Design)
     assert d.feasible is False
     assert d.status == "solver_error"
@@ -404,7 +405,7 @@ def test_solver_error_does_not_poison_the_cache(monkeypatch):
     def crash(*args, **kwargs):
         raise RuntimeError("the solver crashed")
 
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     with monkeypatch.context() as m:
         m.setattr(fast_path, "run_clarabel", crash)
         bad = tsf.design_global(model, alpha=ALPHA, phi=PHI)
@@ -423,7 +424,7 @@ def test_solver_error_does_not_poison_the_cache(monkeypatch):
 ])
 def test_bad_solver_options_raise_before_any_solve(options, match, broken_solver):
     # a typo is bad input, never a "solver_error" point drawn as infeasible
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     for call in (lambda: tsf.design_global(model, alpha=ALPHA, phi=PHI, solver_options=options),
                  lambda: tsf.design_quadratic(model, solver_options=options)):
         with pytest.raises(ValueError, match=match):
@@ -442,7 +443,7 @@ def test_bad_scs_options_raise(options, match):
 
 
 def test_every_design_records_its_options_and_path():
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     d = tsf.design_global(model, alpha=ALPHA, phi=PHI)
     assert (d.path, d.fallback) == ("fast", "")
     assert d.options.solver == "CLARABEL" and d.options.path == "auto"
@@ -451,7 +452,7 @@ def test_every_design_records_its_options_and_path():
         assert d.path == path and d.options.path == path and d.verdict == "feasible"
     d = tsf.design_quadratic(model, solver="SCS")
     assert d.path == "cvxpy" and dict(d.options.settings)["linear_solver"] == "qdldl"
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     loc = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar, zeta=ex.zeta)
     assert loc.path == "direct" and loc.options.objective == "logdet"
     loc = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar,
@@ -462,7 +463,7 @@ def test_every_design_records_its_options_and_path():
     assert loc.path == "cvxpy"
 
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 
 
 # -- solver=: a second solver through the same pipeline ------------------------------------------------------------------------------
@@ -539,7 +540,7 @@ def test_other_solver_does_not_depend_on_earlier_calls():
 
 @pytest.mark.parametrize("gain", [True, False])
 def test_box_design_poses_theorem_2_at_the_corners(gain, own_decrease_check):
-    model = tsf.examples.stabilization_example(8.0, 1.2)
+    model = examples.stabilization_example(8.0, 1.2)
     d = tsf.design_global(model, alpha=ALPHA, phi=PHI, derivative_gain=gain, derivative_set="box")
     assert d.method == ("global" if gain else "global-noL")
     assert_allclose(d.vertices, tsf.polytope.box_vertices(-PHI, PHI, r=2))
@@ -555,7 +556,7 @@ def test_box_design_poses_theorem_2_at_the_corners(gain, own_decrease_check):
 def test_box_is_more_conservative_than_the_polytope(a, b):
     # chapter 4: on the paper's example the box frontier is 0.2-0.4 below the polytope's;
     # at these points Theorem 2 on D_p is feasible and on the box certified infeasible
-    model = tsf.examples.stabilization_example(a, b)
+    model = examples.stabilization_example(a, b)
     for gain in (True, False):
         poly = tsf.design_global(model, alpha=ALPHA, phi=PHI, derivative_gain=gain)
         box = tsf.design_global(model, alpha=ALPHA, phi=PHI, derivative_gain=gain,
@@ -581,7 +582,7 @@ def test_a_box_solution_solves_theorem_2(model_r3, phi):
 
 
 def test_box_design_default_is_the_polytope():
-    model = tsf.examples.stabilization_example(5.0, 1.25)
+    model = examples.stabilization_example(5.0, 1.25)
     d0 = tsf.design_global(model, alpha=ALPHA, phi=PHI)
     d1 = tsf.design_global(model, alpha=ALPHA, phi=PHI, derivative_set="polytope")
     assert_allclose(d0.vertices, tsf.derivative_vertices(-PHI, PHI, r=2))
@@ -590,7 +591,7 @@ def test_box_design_default_is_the_polytope():
 
 
 def test_box_design_with_asymmetric_bounds():
-    model = tsf.examples.stabilization_example(5.0, 1.1)
+    model = examples.stabilization_example(5.0, 1.1)
     d = tsf.design_global(model, alpha=ALPHA, lower=[-1.0, -0.5], upper=[0.5, 1.0],
                           derivative_set="box")
     assert_allclose(d.vertices, [[-1.0, -0.5], [-1.0, 1.0], [0.5, -0.5], [0.5, 1.0]])

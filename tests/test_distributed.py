@@ -11,7 +11,7 @@ A :class:`~distributed.LocalCluster` with two worker processes (one thread each,
   and the standard library's pickle would not) and :func:`tsfuzzy.search.best_alpha` give
   the serial answers.
 
-* :func:`tsfuzzy.study.run_study` on its own two-worker LocalCluster hands each worker
+* :func:`tsfuzzy.paper.study.run_study` on its own two-worker LocalCluster hands each worker
   whole sizes: every model runs exactly once, with the serial run's verdicts, and a
   size is split between the two workers at most once (at the end, when one of them has
   run out), so that the workers together compile at most one size's structures more
@@ -32,13 +32,14 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import regions, search, study
+from tsfuzzy import regions, search
+from tsfuzzy.paper import examples, study
 
 distributed = pytest.importorskip(
     "distributed",
     reason="dask.distributed is not installed (the optional extra distributed of this checkout)")
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 A, B = [0.0, 5.0, 10.0], [1.0, 1.3, 1.6]
 
 

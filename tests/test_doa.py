@@ -5,8 +5,9 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import doa
+from tsfuzzy.paper import examples
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 MODEL = EX.model
 P_ELLIPSE = np.array([[2.0, 0.5], [0.5, 1.0]])
 EXACT = np.pi / np.sqrt(np.linalg.det(P_ELLIPSE))

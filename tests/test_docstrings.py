@@ -25,12 +25,15 @@ import matplotlib
 import pytest
 
 import tsfuzzy
+import tsfuzzy.paper
 
 matplotlib.use("Agg")
 
 MODULES = sorted(
-    ["tsfuzzy"]
-    + [f"tsfuzzy.{info.name}" for info in pkgutil.iter_modules(tsfuzzy.__path__)]
+    ["tsfuzzy", "tsfuzzy.paper"]
+    + [f"tsfuzzy.{info.name}" for info in pkgutil.iter_modules(tsfuzzy.__path__)
+       if not info.ispkg]
+    + [f"tsfuzzy.paper.{info.name}" for info in pkgutil.iter_modules(tsfuzzy.paper.__path__)]
 )
 PUBLIC_MODULES = [m for m in MODULES if not m.rsplit(".", 1)[-1].startswith("_")]
 
@@ -112,9 +115,13 @@ def test_doctests_pass(module):
 
 def test_every_public_module_is_checked():
     # the package's own list of modules, and the public names it re-exports
-    assert {f"tsfuzzy.{m}" for m in ("models", "polytope", "lmis", "designs", "examples",
-                                      "regions", "plots", "local", "simulation", "doa",
-                                      "search", "methods", "certificates", "results")} <= set(PUBLIC_MODULES)
+    assert {f"tsfuzzy.{m}" for m in ("models", "polytope", "gradients", "plants", "sector",
+                                      "lmis", "methods", "specs", "results", "designs",
+                                      "local", "certificates", "simulation",
+                                      "plant_simulation", "doa", "checks", "ensemble",
+                                      "regions", "search", "plots", "paper.examples",
+                                      "paper.readings", "paper.study", "paper.verdicts")
+            } <= set(PUBLIC_MODULES)
     assert len(PUBLIC) >= 50
 
 

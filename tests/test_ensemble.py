@@ -11,8 +11,9 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import ensemble
+from tsfuzzy.paper import examples
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 MODEL, XBAR = EX.model, EX.xbar
 # gains of the kind design_local returns for the paper's example (rounded)
 K = np.array([[[11.003, -8.742]], [[12.179, -12.03]]])
@@ -21,7 +22,7 @@ WITH_L = tsf.simulation.Gains(K=K, L=L)
 NO_L = tsf.simulation.Gains(K=K, L=np.zeros_like(L))
 
 
-h_batch, grad_batch = tsf.examples.doa_memberships, tsf.examples.doa_gradients
+h_batch, grad_batch = examples.doa_memberships, examples.doa_gradients
 BATCH = {"membership": h_batch, "gradient": grad_batch}
 
 

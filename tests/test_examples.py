@@ -1,10 +1,10 @@
-"""Tests of tsfuzzy.examples: the paper's models and the chapters' random matrices."""
+"""Tests of tsfuzzy.paper.examples: the paper's models and the chapters' random matrices."""
 
 import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import examples
+from tsfuzzy.paper import examples
 
 
 def test_random_spd_is_symmetric_positive_definite_and_reproducible():
@@ -67,10 +67,10 @@ def test_doa_batch_functions_reject_bad_states():
 
 @pytest.mark.parametrize("p, n, m", [(1, 2, 1), (2, 3, 1), (3, 2, 2)])
 def test_random_plant_is_its_sector_model_on_the_region(p, n, m):
-    ex = tsf.examples.random_plant(11, p, n, m)
+    ex = examples.random_plant(11, p, n, m)
     model = ex.sector.model
     assert (model.r, model.n, model.m) == (2**p, n, m)
-    again = tsf.examples.random_plant(11, p, n, m).sector.model
+    again = examples.random_plant(11, p, n, m).sector.model
     assert np.array_equal(model.A, again.A) and np.array_equal(model.B, again.B)
     rng = np.random.default_rng(0)
     lo, hi = ex.sector.region
@@ -91,9 +91,9 @@ def test_random_plant_is_its_sector_model_on_the_region(p, n, m):
 
 
 def test_random_plant_draws_its_scales_in_range_and_differs_by_seed():
-    lo_w, hi_w = tsf.examples.PLANT_SCALES["half_width"]
-    lo_f, hi_f = tsf.examples.PLANT_SCALES["frequency"]
-    plants = [tsf.examples.random_plant(s, 2, 3, 1) for s in range(5)]
+    lo_w, hi_w = examples.PLANT_SCALES["half_width"]
+    lo_f, hi_f = examples.PLANT_SCALES["frequency"]
+    plants = [examples.random_plant(s, 2, 3, 1) for s in range(5)]
     for ex in plants:
         assert all(lo_w <= w <= hi_w for w in ex.parameters["half_width"])
         assert lo_f <= ex.parameters["frequency"] <= hi_f
@@ -104,11 +104,11 @@ def test_random_plant_draws_its_scales_in_range_and_differs_by_seed():
                                          ((0, 1, 0, 2), "n must"), ((0, 1, 2, 1.5), "m must")])
 def test_random_plant_bad_input(args, match):
     with pytest.raises(ValueError, match=match):
-        tsf.examples.random_plant(*args)
+        examples.random_plant(*args)
 
 
 def test_plant_terms_bounds_hold_on_their_range():
-    for kind, (f, df, c, (a, b)) in tsf.examples.PLANT_TERMS.items():
+    for kind, (f, df, c, (a, b)) in examples.PLANT_TERMS.items():
         s = np.linspace(-c, c, 2001)
         z = f(s)
         assert a - 1e-12 <= z.min() and z.max() <= b + 1e-12, kind

@@ -15,9 +15,10 @@ from test_solve import formulation, opts, random_model
 
 import tsfuzzy as tsf
 from tsfuzzy import _certify, _coefficients, _solve, methods
+from tsfuzzy.paper import examples
 from tsfuzzy.results import DESIGN_VERDICTS, FEASIBLE, INFEASIBLE, UNDECIDED
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 
 
 def coefficients(*blocks, strict=None):
@@ -256,7 +257,7 @@ def test_solver_error_is_undecided():
 
 def test_local_designs_are_feasible_or_undecided(design_l):
     assert design_l.verdict == FEASIBLE
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     d = tsf.design_local(ex.model, xbar=ex.xbar, zeta=ex.zeta, alpha=0.006, phi=500.0,
                          mu=0.83)
     assert not d.feasible and d.verdict == UNDECIDED and d.infeasibility is None

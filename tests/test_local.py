@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import certificates, local
+from tsfuzzy import certificates, checks, local
+from tsfuzzy.paper import examples
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
 WITHOUT_L = {"alpha": 0.016, "phi": 12.0, "mu": None, "derivative_gain": False}
 
@@ -252,8 +253,8 @@ def test_public_docstrings_document_every_argument():
     fns = [local.design_local, certificates.evaluate_local_blocks,
            certificates.gain_form_margins, local.check_local_inputs, lmis.local_blocks,
            simulation.solve_hdot, simulation.closed_loop, simulation.simulate,
-           simulation.loop_matrix, doa.level_set, doa.area_convergence, certificates.audit,
-           doa.lyapunov_values, certificates.lyapunov_derivative]
+           simulation.loop_matrix, doa.level_set, doa.area_convergence, checks.audit,
+           doa.lyapunov_values, checks.lyapunov_derivative]
     for fn in fns:
         doc = inspect.getdoc(fn)
         assert doc and "Returns" in doc, fn.__name__

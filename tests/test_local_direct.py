@@ -8,9 +8,10 @@ import tsfuzzy as tsf
 from tsfuzzy import _coefficients, _solve, certificates, methods
 from tsfuzzy._coefficients import Coefficients
 from tsfuzzy._solve.logdet import LogDet
+from tsfuzzy.paper import examples
 from tsfuzzy.polytope import derivative_vertices
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
 
 
@@ -127,7 +128,7 @@ def test_direct_and_cvxpy_paths_agree(params):
 
 @pytest.fixture(scope="module")
 def well():
-    return tsf.examples.double_well().sector
+    return examples.double_well().sector
 
 
 def test_four_rule_design_is_certified_and_re_solved(well):
@@ -157,7 +158,7 @@ def test_four_rule_design_is_certified_and_re_solved(well):
 # -- why Clarabel stops with InsufficientProgress on the pendulum -------------------------
 
 def test_pendulum_insufficient_progress_is_a_thin_infeasibility():
-    sector = tsf.examples.inverted_pendulum().sector
+    sector = examples.inverted_pendulum().sector
     model, kw = sector.model, {"alpha": 0.1, "phi": 0.5}
     local = tsf.design_local(model, mu=0.6, **kw, **sector.local_inputs)
     assert local.verdict == "undecided" and local.status == "solver_error"
@@ -168,6 +169,6 @@ def test_pendulum_insufficient_progress_is_a_thin_infeasibility():
     wide = tsf.design_local(model, mu=0.6, eps=1e-4, **kw, **sector.local_inputs)
     assert wide.status == "infeasible" and wide.verdict == "undecided"
     # on a smaller region (|x1| <= 60 degrees, where the input acts) it is feasible
-    narrow = tsf.examples.inverted_pendulum(angle=np.radians(60.0)).sector
+    narrow = examples.inverted_pendulum(angle=np.radians(60.0)).sector
     d = tsf.design_local(narrow.model, mu=0.6, **kw, **narrow.local_inputs)
     assert d.feasible, d.message

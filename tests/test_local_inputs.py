@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 WITH_L = {"alpha": 0.006, "phi": 28.5, "mu": 0.83}
 
 
@@ -41,8 +42,8 @@ def test_a_gradient_wrong_by_a_factor_is_refused_with_the_point():
 def test_a_gradient_off_by_a_small_shift_is_refused_too():
     shifted = _model(lambda x: EX.model.gradients(x) + np.array([[1e-3, 0], [-1e-3, 0]]))
     with pytest.raises(ValueError, match="disagrees"):
-        tsf.local.check_gradient(shifted, EX.xbar)
-    assert tsf.local.check_gradient(EX.model, EX.xbar) < 1e-8
+        tsf.gradients.check_gradient(shifted, EX.xbar)
+    assert tsf.gradients.check_gradient(EX.model, EX.xbar) < 1e-8
 
 
 def test_a_zeta_too_small_is_refused_with_the_worst_point():
@@ -57,24 +58,24 @@ def test_the_exact_hull_passes_and_a_general_hull_is_checked():
     # the tight rows of chapter 7 are the exact range of 0.5 cos x1 on |x1| <= 2
     tight = [np.array([[0.5, 0.0], [0.5 * np.cos(2.0), 0.0]]),
              np.array([[-0.5, 0.0], [-0.5 * np.cos(2.0), 0.0]])]
-    assert tsf.local.check_zeta(EX.model, tight, EX.xbar) <= 1e-12
+    assert tsf.gradients.check_zeta(EX.model, tight, EX.xbar) <= 1e-12
     # a triangle (not box corners) that holds the segment of gradients, and one that does not
     tri = np.array([[0.6, -0.1], [0.6, 0.1], [-0.3, 0.0]])
-    assert tsf.local.check_zeta(EX.model, [tri, -tri], EX.xbar) <= 1e-8
+    assert tsf.gradients.check_zeta(EX.model, [tri, -tri], EX.xbar) <= 1e-8
     with pytest.raises(ValueError, match=r"zeta\[0\]"):
-        tsf.local.check_zeta(EX.model, [tri[:2], -tri], EX.xbar)
+        tsf.gradients.check_zeta(EX.model, [tri[:2], -tri], EX.xbar)
 
 
 def test_the_checks_refuse_bad_boxes():
     with pytest.raises(ValueError, match="lo < hi"):
-        tsf.local.check_gradient(EX.model, [[0.0, 0.0], [0.0, 1.0]])
+        tsf.gradients.check_gradient(EX.model, [[0.0, 0.0], [0.0, 1.0]])
     with pytest.raises(ValueError, match="region must be"):
-        tsf.local.check_zeta(EX.model, EX.zeta, [1.0, 2.0, 3.0])
+        tsf.gradients.check_zeta(EX.model, EX.zeta, [1.0, 2.0, 3.0])
 
 
 def test_the_checks_run_once_per_model_and_inputs(monkeypatch):
     calls = []
-    real = tsf.local.check_gradient
+    real = tsf.gradients.check_gradient
     monkeypatch.setattr(tsf.local, "check_gradient",
                         lambda *a, **k: calls.append(1) or real(*a, **k))
     model = _model(EX.model.gradients)

@@ -14,10 +14,11 @@ from tsfuzzy import _certify, _coefficients, _solve, search, specs
 from tsfuzzy import methods as _methods
 from tsfuzzy._coefficients import Coefficients
 from tsfuzzy._solve.logdet import LogDet
+from tsfuzzy.paper import examples
 from tsfuzzy.polytope import derivative_vertices
 from tsfuzzy.simulation import closed_loop_field, simulate
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 KW = {"alpha": 0.006, "phi": 28.5, "mu": 0.83, "xbar": EX.xbar, "zeta": EX.zeta}
 BETA = 0.1
 

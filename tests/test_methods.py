@@ -14,8 +14,9 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import methods
+from tsfuzzy.paper import examples
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 
 
 @pytest.mark.parametrize("name", methods.REGION_METHODS)
@@ -37,7 +38,7 @@ def test_registry_matches_the_designs(name):
 
 @pytest.mark.parametrize("name", ["local", "local-noL"])
 def test_registry_matches_the_local_design(name):
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     dg = name == "local"
     d = tsf.design_local(ex.model, alpha=0.006 if dg else 0.016, phi=28.5 if dg else 12.0,
                          mu=0.83 if dg else None, xbar=ex.xbar, zeta=ex.zeta, derivative_gain=dg)
@@ -66,7 +67,7 @@ def test_get_rejects_unknown_names():
 
 def test_block_labels_are_structured_beyond_ten_rows():
     # chapter 7 used to parse "q<digit>" out of the text, which breaks at q >= 10
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     zeta = [np.tile(z, (6, 1)) for z in ex.zeta]  # 12 rows per rule
     fam = tsf.lmis.local_blocks(
         {"T": [np.eye(2)] * 2, "R": np.eye(2), "S": [np.zeros((1, 2))] * 2,

@@ -1,4 +1,4 @@
-"""Tests of :mod:`tsfuzzy.models` and :mod:`tsfuzzy.examples`.
+"""Tests of :mod:`tsfuzzy.models` and :mod:`tsfuzzy.paper.examples`.
 
 The TS model of the paper's section 2, eq. (TS-model): ``xdot = A(h) x + B(h) u`` with
 ``A(h) = sum_i h_i A_i``, ``h_i >= 0``, ``sum_i h_i = 1``; and the model of the numerical
@@ -11,6 +11,7 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 
 def two_rule_membership(x):
@@ -121,7 +122,7 @@ def test_state_shape_checked():
 
 @pytest.mark.parametrize("a,b", [(0.0, 1.0), (5.0, 1.5), (10.0, 2.0)])
 def test_stabilization_example_matches_paper(a, b):
-    model = tsf.examples.stabilization_example(a, b)
+    model = examples.stabilization_example(a, b)
     assert (model.r, model.n, model.m) == (2, 2, 1)
     assert_array_equal(model.A[0], [[3.6, -1.6], [6.2, -4.3]])
     assert_array_equal(model.A[1], [[-a, -1.6], [6.2, -4.3]])
@@ -132,12 +133,12 @@ def test_stabilization_example_matches_paper(a, b):
 
 def test_stabilization_example_first_rule_is_open_loop_unstable():
     # det(A_1) = 3.6 * (-4.3) + 1.6 * 6.2 < 0: a saddle, so a controller is needed.
-    A1 = tsf.examples.stabilization_example(0.0, 1.0).A[0]
+    A1 = examples.stabilization_example(0.0, 1.0).A[0]
     assert np.linalg.eigvals(A1).real.max() > 0
 
 
 def test_doa_example_gradients_match_finite_differences():
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     model = ex.model
     assert (model.r, model.n, model.m) == (2, 2, 1)
     rng = np.random.default_rng(0)
@@ -167,7 +168,7 @@ def test_blend_is_the_convex_combination():
 
 
 def test_gradients_many_matches_pointwise_with_and_without_broadcasting():
-    ex = tsf.examples.double_well()
+    ex = examples.double_well()
     model = ex.sector.model
     X = np.random.default_rng(1).uniform(-1.4, 1.4, size=(25, 2))
     G = model.gradients_many(X)

@@ -15,9 +15,11 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy.plants import Plant, simulate_plant
+from tsfuzzy.paper import examples
+from tsfuzzy.plant_simulation import simulate_plant
+from tsfuzzy.plants import Plant
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 GAINS = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
 
@@ -36,7 +38,7 @@ def _ts_plant(model):
 
 @pytest.fixture(scope="module")
 def pendulum():
-    return tsf.examples.inverted_pendulum()
+    return examples.inverted_pendulum()
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +86,7 @@ def test_hdot_beyond_the_phi_the_design_assumed_is_reported(pendulum, theorem2):
 
 
 def test_leaving_the_region_stops_the_integration_and_is_reported():
-    well = tsf.examples.double_well()
+    well = examples.double_well()
     d = tsf.design_global(well.sector.model, alpha=0.05, phi=1.0)
     x0 = well.initial_states[0]
     res = simulate_plant(well.plant, d, x0, (0.0, 2.0))

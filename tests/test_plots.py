@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,7 @@ def test_frontier_and_box_and_level_set_draw_on_the_ax():
     fig, ax = plt.subplots()
     assert tsf.plots.plot_frontier(ax, front) is ax
     assert ax.get_legend_handles_labels()[1] == [tsf.methods.METHODS["global"].legend]
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     level = tsf.doa.level_set(ex.model, np.stack([np.eye(2)] * 2), ex.xbar, resolution=21)
     assert tsf.plots.plot_box(ax, ex.xbar) is ax
     assert tsf.plots.plot_level_set(ax, level, fill=True) is ax

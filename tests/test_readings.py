@@ -1,4 +1,4 @@
-"""Tests of tsfuzzy.readings and of the reading options of tsfuzzy.local."""
+"""Tests of tsfuzzy.paper.readings and of the reading options of tsfuzzy.local."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import readings
+from tsfuzzy.paper import examples, readings
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 MODEL, XBAR, ZETA = EX.model, EX.xbar, EX.zeta
 # the matrices printed in the paper (section 3.2.1), P_2 with its lower off-diagonal entry
 K_P = np.array([[[13.755, -11.2376]], [[14.9228, -14.5855]]])

@@ -1,6 +1,6 @@
 """Tests of :mod:`tsfuzzy.regions`: feasibility grids and frontiers over a parameter plane.
 
-The family is the paper's section 3.1.1 model, :func:`tsfuzzy.examples.stabilization_example`,
+The family is the paper's section 3.1.1 model, :func:`tsfuzzy.paper.examples.stabilization_example`,
 with ``alpha = 0.04`` and ``|hdot_i| <= 1``. The grid is compared with direct design calls,
 the bisection with its bracket and tolerance and with the grid, the frontiers of the four
 methods with their theoretical nesting, a process pool with the serial map, and bad
@@ -14,8 +14,9 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import regions
+from tsfuzzy.paper import examples
 
-FAMILY = tsf.examples.stabilization_example
+FAMILY = examples.stabilization_example
 A_SMALL = np.array([0.0, 5.0, 10.0])
 B_SMALL = np.array([1.0, 1.3, 1.65])
 

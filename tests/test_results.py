@@ -8,13 +8,14 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import results
+from tsfuzzy.paper import examples
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 
 def test_a_design_without_numbers_refuses_to_evaluate_gains(broken_solver):
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     d = tsf.design_quadratic(model)
     assert not d.has_gains and not d.feasible
     with pytest.raises(ValueError, match="no gains"):
@@ -28,7 +29,7 @@ def test_a_design_without_numbers_refuses_to_evaluate_gains(broken_solver):
 
 
 def test_local_design_is_a_design_with_its_extras():
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     d = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar, zeta=ex.zeta)
     assert isinstance(d, results.Design) and isinstance(d, results.LocalDesign)
     assert d.eps == results.EPS and d.tol == results.FAMILY_TOL
@@ -45,14 +46,14 @@ def test_tolerances_and_classes_have_one_home():
 
 @pytest.fixture(scope="module")
 def infeasible_design():
-    d = tsf.design_quadratic(tsf.examples.stabilization_example(10.0, 2.0))
+    d = tsf.design_quadratic(examples.stabilization_example(10.0, 2.0))
     assert d.verdict == "infeasible" and d.infeasibility.certified
     return d
 
 
 @pytest.fixture(scope="module")
 def local_designs():
-    ex = tsf.examples.doa_example()
+    ex = examples.doa_example()
     d = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar, zeta=ex.zeta)
     assert d.verdict == "feasible"
     return ex, d, dataclasses.replace(d, verdict="undecided", feasible=False)
@@ -78,9 +79,9 @@ def _uses(design, model, xbar=None):
             "level_set": lambda: tsf.doa.level_set(model, design, xbar, 21),
             "lyapunov_values": lambda: tsf.doa.lyapunov_values(model, design, x[None]),
             "ray_exit": lambda: tsf.doa.ray_exit(model, design, [[1.0, 0.0]], xbar=xbar),
-            "lyapunov_derivative": lambda: tsf.certificates.lyapunov_derivative(
+            "lyapunov_derivative": lambda: tsf.checks.lyapunov_derivative(
                 model, design, X=x[None]),
-            "audit": lambda: tsf.certificates.audit(model, design, phi=28.5, xbar=xbar,
+            "audit": lambda: tsf.checks.audit(model, design, phi=28.5, xbar=xbar,
                                                     resolution=21),
             "simulate_batch": lambda: tsf.ensemble.simulate_batch(model, design, x[None],
                                                                   0.1, 0.01),
@@ -116,7 +117,7 @@ def test_an_undecided_design_has_no_gains(local_designs):
 
 
 def test_an_undecided_global_design_made_by_replace():
-    g = tsf.design_global(tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04, phi=1.0)
+    g = tsf.design_global(examples.stabilization_example(8.0, 1.4), alpha=0.04, phi=1.0)
     assert g.has_gains
     u = dataclasses.replace(g, verdict="undecided", feasible=False)
     assert not u.has_gains and np.isnan(u.K).all() and np.isnan(u.L).all()
@@ -133,5 +134,5 @@ def test_a_feasible_design_has_its_gains(local_designs):
         use()  # none raises
         assert name
     plt.close("all")
-    q = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    q = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0))
     assert q.has_gains and q.control([1.0, 0.0], hdot=[0.0, 0.0], h=[0.5, 0.5]).shape == (1,)

@@ -12,9 +12,10 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy import search
+from tsfuzzy.paper import examples
 
-FAMILY = tsf.examples.stabilization_example
-EX = tsf.examples.doa_example()
+FAMILY = examples.stabilization_example
+EX = examples.doa_example()
 
 
 # -- best_alpha -------------------------------------------------------------------------

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 from tsfuzzy.sector import sector_model
 
 W = 1.5
@@ -31,12 +32,12 @@ def _well_field(x, u):
 
 @pytest.fixture(scope="module")
 def well():
-    return tsf.examples.double_well()
+    return examples.double_well()
 
 
 @pytest.fixture(scope="module")
 def pendulum():
-    return tsf.examples.inverted_pendulum()
+    return examples.inverted_pendulum()
 
 
 def _random_points(region, k, seed=0):
@@ -52,7 +53,7 @@ def test_the_model_is_the_plant_on_its_region(which, well, pendulum):
     elif which == "pendulum":
         ex = pendulum
     else:
-        ex = tsf.examples.inverted_pendulum(angle=np.pi / 2 - 1e-3, velocity=2.0)
+        ex = examples.inverted_pendulum(angle=np.pi / 2 - 1e-3, velocity=2.0)
     sm = ex.sector
     assert sm.model.r == 4 and sm.model.region is sm.model.region
     X, U = _random_points(sm.region, 400)
@@ -116,7 +117,7 @@ def test_callables_and_coefficients_give_the_same_model(well):
 def test_zeta_holds_the_gradients_on_the_box(well, pendulum):
     for sm in (well.sector, pendulum.sector):
         assert sm.zeta_provenance.startswith("estimate")
-        assert tsf.local.check_zeta(sm.model, sm.zeta, sm.xbar, resolution=41) == 0.0
+        assert tsf.gradients.check_zeta(sm.model, sm.zeta, sm.xbar, resolution=41) == 0.0
         inputs = sm.local_inputs
         assert set(inputs) == {"xbar", "zeta"} and len(inputs["zeta"]) == 4
     np.testing.assert_allclose(well.sector.xbar, [W, W])

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-import tsfuzzy as tsf
 from tsfuzzy import simulation as sim
+from tsfuzzy.paper import examples
 
-EX = tsf.examples.doa_example()
+EX = examples.doa_example()
 MODEL = EX.model
 
 

@@ -20,6 +20,7 @@ from tsfuzzy import _certify, _coefficients, _solve, methods
 from tsfuzzy._solve.cache import LRUCache
 from tsfuzzy._solve.fast_path import FastPath
 from tsfuzzy._solve.formulation import duplication
+from tsfuzzy.paper import examples
 from tsfuzzy.polytope import derivative_vertices
 
 
@@ -84,7 +85,7 @@ def test_fast_path_matches_cvxpy_problem_solve(method, seed, size):
 
 @pytest.mark.parametrize("method", methods.REGION_METHODS)
 def test_forced_fallback_certifies_like_the_fast_path(method):
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     form = formulation(method, model, alpha=0.04)
     _solve.clear_cache()
     fast = _solve.solve_and_certify(form, opts(), margin_tol=1e-9)
@@ -99,7 +100,7 @@ def test_forced_fallback_certifies_like_the_fast_path(method):
 
 def test_fast_path_failure_falls_back(monkeypatch):
     # a fast path that cannot be set up (cvxpy internals changed) must not change answers
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     form = formulation("global", model, alpha=0.04)
     _solve.clear_cache()
     ref = _solve.solve_and_certify(form, opts(), margin_tol=1e-9)
@@ -120,7 +121,7 @@ def test_fast_path_failure_falls_back(monkeypatch):
 
 def test_cache_is_bounded_and_keyed_by_structure(monkeypatch):
     monkeypatch.setattr(_solve, "_cache", LRUCache(3))
-    fam = tsf.examples.stabilization_example
+    fam = examples.stabilization_example
     for kw in ({"phi": 1.0}, {"phi": 0.0}, {"lower": [-1.0, 0.0], "upper": [0.0, 1.0]},
                {"phi": 1.0, "derivative_gain": False}, {"phi": 0.0, "derivative_gain": False}):
         # five structures (methods, or patterns of zeros of the vertices)
@@ -135,7 +136,7 @@ def test_cache_is_bounded_and_keyed_by_structure(monkeypatch):
 
 
 def test_solver_exception_becomes_an_outcome(monkeypatch):
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     form = formulation("quadratic", model)
 
     def broken(*args, **kwargs):
@@ -151,7 +152,7 @@ def test_solver_exception_becomes_an_outcome(monkeypatch):
 
 
 def test_no_solver_warning_escapes():
-    model = tsf.examples.stabilization_example(10.0, 1.95)
+    model = examples.stabilization_example(10.0, 1.95)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         tsf.design_global(model, alpha=0.04, phi=1.0, solver="SCS", solver_options={"max_iters": 20})
@@ -186,7 +187,7 @@ def test_solver_name():
 def test_phi_sweep_reuses_one_compiled_problem_with_fresh_answers(method):
     """A sweep over phi (and over lower/upper) is re-solved through one compiled
     problem, and each answer is that of a problem compiled afresh for its bounds."""
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     noL = method == "global-noL"
     sweep = [{"phi": phi} for phi in (0.05, 0.5, 1.0, 2.0, 4.0, 8.0)]
     sweep += [{"lower": [-0.3, -1.5], "upper": [1.5, 0.3]},
@@ -211,7 +212,7 @@ def test_phi_sweep_reuses_one_compiled_problem_with_fresh_answers(method):
 
 def test_vertex_pattern_is_structure():
     """Polytopes with a different zero pattern get their own compiled problem."""
-    model = tsf.examples.stabilization_example(0.0, 1.0)
+    model = examples.stabilization_example(0.0, 1.0)
     _solve.clear_cache()
     tsf.design_global(model, alpha=0.04, phi=1.0)
     tsf.design_global(model, alpha=0.04, lower=[-1.0, 0.0], upper=[0.0, 1.0])  # v = 0 possible
@@ -284,7 +285,7 @@ def test_direct_assembly_matches_cvxpy_problem_solve(method, seed, size):
 
 
 def test_large_problems_are_assembled_directly_and_small_ones_compiled(monkeypatch):
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     small = _solve.Compiled(formulation("global", model))
     assert not small.auto_direct and small._cvxpy is not None
     monkeypatch.setattr(_solve.problem, "DIRECT_MIN_ENTRIES", 1)
@@ -303,7 +304,7 @@ def test_direct_assembly_decides_like_cvxpy_across_the_frontier():
     direct assembly and cvxpy's problem.solve certify the same designs."""
     seen = set()
     for b in (0.6, 1.0, 1.4, 1.8):
-        model = tsf.examples.stabilization_example(10.0, b)
+        model = examples.stabilization_example(10.0, b)
         form = formulation("global", model, alpha=0.04)
         direct = _solve.solve_and_certify(form, opts(path="direct", early_stop=None), margin_tol=1e-9)
         ref = _solve.solve_and_certify(form, opts(path="cvxpy"), margin_tol=1e-9)
@@ -339,7 +340,7 @@ def test_early_stop_rule():
 @pytest.mark.parametrize("bad", [0, 0.0, -0.1, 1.5, np.float64(2.0), np.nan, True, "0.1",
                                  [0.1]])
 def test_early_stop_option_is_validated(bad):
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     with pytest.raises(ValueError, match="early_stop"):
         tsf.design_global(model, alpha=0.04, phi=1.0, solver_options={"early_stop": bad})
 
@@ -355,7 +356,7 @@ def test_sweeps_check_early_stop_before_any_task():
 
     def family(a, b):
         calls.append((a, b))
-        return tsf.examples.stabilization_example(a, b)
+        return examples.stabilization_example(a, b)
 
     for bad in ({"early_stop": 2.0}, {"early_stop": 0.1, "solver": "SCS"}):
         opts = {"early_stop": bad["early_stop"]}
@@ -378,18 +379,18 @@ def test_early_stop_option_accepts_numbers_and_none(good):
 
 
 def test_early_stop_is_clarabel_and_bounded_form_only():
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     with pytest.raises(ValueError, match="early_stop.*SCS"):
         tsf.design_global(model, alpha=0.04, phi=1.0, solver="SCS",
                           solver_options={"early_stop": 0.1})
     with pytest.raises(ValueError, match="early_stop.*log det"):
-        ex = tsf.examples.doa_example()
+        ex = examples.doa_example()
         tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar, zeta=ex.zeta,
                          solver_options={"early_stop": 0.1})
 
 
 def test_early_stop_on_small_problems_only_when_asked():
-    model = tsf.examples.stabilization_example(8.0, 1.4)
+    model = examples.stabilization_example(8.0, 1.4)
     default = tsf.design_global(model, alpha=0.04, phi=1.0)
     asked = tsf.design_global(model, alpha=0.04, phi=1.0, solver_options={"early_stop": 1.0})
     assert default.status == "optimal" and default.feasible
@@ -400,7 +401,7 @@ def test_early_stop_on_small_problems_only_when_asked():
 def test_uncertified_early_stop_is_solved_again(monkeypatch):
     """With margin_tol between the early point's margin and the optimum's, the early
     point fails the certificate; the full solve decides (and its time is added)."""
-    form = formulation("global", tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04)
+    form = formulation("global", examples.stabilization_example(8.0, 1.4), alpha=0.04)
     full = _solve.solve_and_certify(form, opts(path="direct", early_stop=None), margin_tol=1e-9)
     early = _solve.solve_and_certify(form, opts(path="direct", early_stop=1.0), margin_tol=1e-9)
     assert full.feasible and early.feasible and early.status == _solve.STOPPED_EARLY
@@ -430,9 +431,9 @@ def test_early_stop_keeps_the_grid(monkeypatch):
     _solve.clear_cache()
     a, b = np.linspace(-10, 10, 5), np.linspace(0.2, 2.0, 4)
     kw = {"methods": ("nullsum", "global-noL", "global"), "certify": False}
-    early = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, a, b, **kw,
+    early = tsf.regions.feasibility_grid(examples.stabilization_example, a, b, **kw,
                                          solver_options={"path": "direct"})
-    full = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, a, b, **kw,
+    full = tsf.regions.feasibility_grid(examples.stabilization_example, a, b, **kw,
                                         solver_options={"path": "direct",
                                                         "early_stop": None})
     stopped = 0

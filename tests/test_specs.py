@@ -11,12 +11,13 @@ import pytest
 import tsfuzzy as tsf
 from tsfuzzy import _certify, search, specs
 from tsfuzzy import methods as _methods
+from tsfuzzy.paper import examples
 from tsfuzzy.simulation import simulate
 
-PEND = tsf.examples.inverted_pendulum()
+PEND = examples.inverted_pendulum()
 MODEL = PEND.approximation
 X85 = np.array([np.radians(85.0), 0.0])
-STAB = tsf.examples.stabilization_example(0.0, 1.0)
+STAB = examples.stabilization_example(0.0, 1.0)
 
 
 def _V(design, x):

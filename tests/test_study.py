@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import study
-from tsfuzzy.study import COLUMNS, StudyConfig
+from tsfuzzy.paper import examples, study
+from tsfuzzy.paper.study import COLUMNS, StudyConfig
 
 TINY = {"rules": (2,), "states": (2,), "inputs": (1,), "models_per_size": 3,
         "alphas": (0.1,), "phis": (1.0,)}
@@ -17,30 +17,30 @@ TINY = {"rules": (2,), "states": (2,), "inputs": (1,), "models_per_size": 3,
 # --------------------------------------------------------------------- generator
 
 def test_random_model_rebuilds_from_seed_and_sizes():
-    a = tsf.examples.random_model(11, 3, 4, 2)
-    b = tsf.examples.random_model(11, 3, 4, 2)
+    a = examples.random_model(11, 3, 4, 2)
+    b = examples.random_model(11, 3, 4, 2)
     assert (a.r, a.n, a.m) == (3, 4, 2)
     assert np.array_equal(a.A, b.A) and np.array_equal(a.B, b.B)
-    c = tsf.examples.random_model(12, 3, 4, 2)
+    c = examples.random_model(12, 3, 4, 2)
     assert not np.allclose(a.A, c.A)
 
 
 def test_random_model_spreads_are_drawn_and_recorded():
-    lo, hi = tsf.examples.SPREAD_RANGE
-    sa, sb = tsf.examples.random_spreads(5, 2, 3, 1)
+    lo, hi = examples.SPREAD_RANGE
+    sa, sb = examples.random_spreads(5, 2, 3, 1)
     assert lo <= sa <= hi and lo <= sb <= hi
     # given spreads change the scatter, not the common pair's draws
-    m1 = tsf.examples.random_model(5, 2, 3, 1, spread_a=sa, spread_b=sb)
-    m0 = tsf.examples.random_model(5, 2, 3, 1)
+    m1 = examples.random_model(5, 2, 3, 1, spread_a=sa, spread_b=sb)
+    m0 = examples.random_model(5, 2, 3, 1)
     assert np.array_equal(m1.A, m0.A)
-    small = tsf.examples.random_model(5, 2, 3, 1, spread_a=1e-6, spread_b=1e-6)
+    small = examples.random_model(5, 2, 3, 1, spread_a=1e-6, spread_b=1e-6)
     assert np.allclose(small.A[0], small.A[1], atol=1e-5)
 
 
 def test_random_model_spread_scales_the_scatter():
     """The rules are ``spread`` times a fixed draw away from the common pair."""
-    m1 = tsf.examples.random_model(3, 2, 2, 1, spread_a=1.0, spread_b=1.0)
-    m2 = tsf.examples.random_model(3, 2, 2, 1, spread_a=2.0, spread_b=2.0)
+    m1 = examples.random_model(3, 2, 2, 1, spread_a=1.0, spread_b=1.0)
+    m2 = examples.random_model(3, 2, 2, 1, spread_a=2.0, spread_b=2.0)
     assert np.allclose(m2.A[1] - m2.A[0], 2.0 * (m1.A[1] - m1.A[0]))
     assert np.allclose(m2.B[1] - m2.B[0], 2.0 * (m1.B[1] - m1.B[0]))
 
@@ -52,7 +52,7 @@ def test_random_model_spread_scales_the_scatter():
 def test_random_model_bad_input(kwargs, match):
     args = {"seed": 0, "r": 2, "n": 2, "m": 1, **kwargs}
     with pytest.raises((ValueError, TypeError), match=match):
-        tsf.examples.random_model(**args)
+        examples.random_model(**args)
 
 
 # -------------------------------------------------------------------- configuration
@@ -148,7 +148,7 @@ def test_model_rows_agree_with_the_designs_themselves(tiny_rows):
     """Each grid row's verdict is the one design_method gives for that model."""
     cfg, results = tiny_rows
     rows = results[0][0]
-    model = tsf.examples.random_model(*cfg.tasks()[0])
+    model = examples.random_model(*cfg.tasks()[0])
     for row in rows:
         if row["kind"] != "grid":
             continue
@@ -430,7 +430,7 @@ def test_the_plants_population_runs_sector_models_of_random_plants():
                       alphas=(0.1,), phis=(1.0,), methods=("quadratic", "global"),
                       population="plants")
     model, spreads = study.study_model(cfg, 3, 4, 2, 1)
-    plant = tsf.examples.random_plant(3, 2, 2, 1).sector.model
+    plant = examples.random_plant(3, 2, 2, 1).sector.model
     assert np.array_equal(model.A, plant.A) and np.array_equal(model.B, plant.B)
     assert all(math.isnan(s) for s in spreads)
     rows, _ = study.model_rows(cfg, 3, 4, 2, 1)

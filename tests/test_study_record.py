@@ -1,7 +1,7 @@
 """The committed studies: studies/random_models.csv.gz with studies/record.json, and
 studies/plant_models.csv.gz with studies/plant_record.json (the second population).
 
-Each table has the schema of ``tsfuzzy.study.COLUMNS``, one whole set of rows per model
+Each table has the schema of ``tsfuzzy.paper.study.COLUMNS``, one whole set of rows per model
 of the recorded configuration, grid rows at the configured points and verdicts backed by
 their certificates; the random models' spreads are the generator's again for the
 recorded seeds (a plant model has none); each record's summary is the summary of its
@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy import study
+from tsfuzzy.paper import examples, study
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ROOT / "studies"
@@ -108,7 +108,7 @@ def test_the_spreads_are_the_generators(table, population):
         seen.setdefault((row["seed"], row["r"], row["n"], row["m"]),
                         (row["spread_a"], row["spread_b"]))
     for key in list(seen)[::97]:
-        sa, sb = tsf.examples.random_spreads(*key)
+        sa, sb = examples.random_spreads(*key)
         assert math.isclose(seen[key][0], sa, rel_tol=1e-5)
         assert math.isclose(seen[key][1], sb, rel_tol=1e-5)
 

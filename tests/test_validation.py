@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 A2 = np.array([[[0.0, 1.0], [-1.0, 0.0]], [[0.0, 1.0], [-2.0, -1.0]]])  # r=2, n=2
 B2 = np.array([[[0.0], [1.0]], [[0.0], [1.0]]])  # m=1
@@ -77,7 +78,7 @@ def test_tsmodel_accepts_the_valid_counterparts():
 
 @pytest.fixture(scope="module")
 def model():
-    return tsf.examples.stabilization_example(0.0, 1.0)
+    return examples.stabilization_example(0.0, 1.0)
 
 
 @pytest.mark.parametrize(

@@ -1,9 +1,9 @@
-"""Tests of :mod:`tsfuzzy.verdicts`: every branch of the verdict helper is reachable."""
+"""Tests of :mod:`tsfuzzy.paper.verdicts`: every branch of the verdict helper is reachable."""
 
 import numpy as np
 import pytest
 
-from tsfuzzy import verdicts
+from tsfuzzy.paper import verdicts
 
 
 @pytest.mark.parametrize(

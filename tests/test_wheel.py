@@ -40,7 +40,7 @@ import json, sys
 import numpy as np
 import cvxpy as cp
 import tsfuzzy as tsf
-from tsfuzzy import examples
+from tsfuzzy.paper import examples
 
 model = examples.stabilization_example(0.0, 1.0)
 design = tsf.design_quadratic(model)
@@ -76,7 +76,7 @@ def test_wheel_holds_every_subpackage(wheel):
         names = set(zf.namelist())
     packages = {p.parent.relative_to(ROOT).as_posix()
                 for p in (ROOT / "tsfuzzy").rglob("__init__.py")}
-    assert {"tsfuzzy", "tsfuzzy/_solve"} <= packages
+    assert {"tsfuzzy", "tsfuzzy/_solve", "tsfuzzy/paper"} <= packages
     for package in packages:
         assert f"{package}/__init__.py" in names, package
     modules = {p.relative_to(ROOT).as_posix() for p in (ROOT / "tsfuzzy").rglob("*.py")}
@@ -124,8 +124,8 @@ def installed(wheel, tmp_path_factory) -> tuple[Path, Path]:
 
 def _run(installed, code: str, cwd: Path) -> str:
     python, _ = installed
-    run = subprocess.run([str(python), "-I", "-c", code], cwd=cwd, capture_output=True,
-                         text=True, timeout=300)
+    run = subprocess.run([str(python), "-I", "-c", code], check=False, cwd=cwd,
+                         capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     return run.stdout
 

@@ -1,28 +1,40 @@
 """tsfuzzy: the LMI conditions of Mozelli and Campos' new PDC law for TS fuzzy models.
 
-Modules, in the order the data flows
--------------------------------------
-models        Takagi-Sugeno models (eq-ts-model) and blending
-sector        exact TS models of a plant by sector nonlinearity (Tanaka and Wang, ch. 2)
-polytope      the exact polytope of membership derivatives (eq-exact-poly)
-lmis          every LMI block family: Theorems 1-3 and the baselines
-methods       the registry of conditions: variables, blocks, recovery, labels
-designs       the global designs (Theorem 2, eq-theo-suff, and two baselines), ``solver=``
-specs         design specifications: decay rate, input, output and gain bounds (ch. 11)
-local         the local design of Theorem 3 (eq-omega1, eq-qii, eq-qij, eq-xiuq, eq-lyapqf)
-results       the result objects of designs and certificates
-certificates  numpy re-evaluation of the blocks, the sampled decrease, the audit
-simulation    closed-loop simulation with the exact algebraic loop of L(hdot)
-plants        the plant itself (xdot = f(x, u)) and any design's closed loop on it
-doa           the domain-of-attraction estimate Omega*(1) (geometry)
-ensemble      many initial states at once: the transient and the true domain of attraction
-readings      readings of a printed local design: which variant of Theorem 3 produced it
-regions       feasibility grids and frontiers over a parameter plane (chapter 4)
-search        systematic searches of the design parameters (alpha, phi, mu)
-study         the random-model study: how often the derivative term helps (chapter 9)
-plots         plotting helpers for the chapters (each takes and returns an ``ax``)
-examples      the models of the paper's numerical examples
-verdicts      the verdict words of the book's claims, from their evidence
+Modules, in the layers the data flows through (each imports only from its own layer or
+those above it in this list; ``tests/test_layers.py`` checks it)
+--------------------------------------------------------------------------------------
+model and plant
+  models            Takagi-Sugeno models (eq-ts-model) and blending
+  polytope          the exact polytope of membership derivatives (eq-exact-poly)
+  gradients         checks of the membership gradients and of their hull ``zeta``
+  plants            the plant itself (xdot = f(x, u))
+  sector            exact TS models of a plant by sector nonlinearity (Tanaka and Wang, ch. 2)
+conditions and specs
+  lmis              every LMI block family: Theorems 1-3 and the baselines
+  methods           the registry of conditions: variables, blocks, recovery, labels
+  specs             design specifications: decay rate, input, output and gain bounds
+solve and certify (private: ``_solve``, ``_certify``, ``_coefficients``, ``_bilinear``,
+  ``_outcomes``, its verdict words)
+designs
+  results           the result objects of designs and certificates
+  designs           the global designs (Theorem 2, eq-theo-suff, and two baselines)
+  local             the local design of Theorem 3 (eq-omega1, eq-qii, eq-qij, eq-xiuq, eq-lyapqf)
+  certificates      numpy re-evaluation of the blocks; any LMI system certified both ways
+closed loop and analysis
+  simulation        closed-loop simulation with the exact algebraic loop of L(hdot)
+  plant_simulation  any design's closed loop on the plant itself
+  doa               the domain-of-attraction estimate Omega*(1) (geometry)
+  checks            sampled checks along the closed loop: the decrease, the audit
+  ensemble          many initial states at once: the transient and the true domain of attraction
+  regions           feasibility grids and frontiers over a parameter plane
+  search            systematic searches of the design parameters (alpha, phi, mu)
+plots
+  plots             plotting helpers (each takes and returns an ``ax``)
+
+The paper's companion, :mod:`tsfuzzy.paper` (its examples and random populations, the
+readings of a printed design, the study of chapter 9, the verdict words of the book's
+report), is a subpackage that nothing in the library imports; ``import tsfuzzy`` does
+not load it.
 
 Every design goes through one private solve layer (``tsfuzzy._solve``): options checked
 once (``SolveOptions``), one cache of compiled problems, three recorded paths to the
@@ -35,25 +47,28 @@ LMIs written as cvxpy expressions (a user's own) by the same bounded form and ch
 
 from . import (
     certificates,
+    checks,
+    designs,
     doa,
     ensemble,
-    examples,
+    gradients,
     lmis,
     local,
     methods,
+    models,
+    plant_simulation,
     plants,
     plots,
-    readings,
+    polytope,
     regions,
     results,
     search,
     sector,
     simulation,
     specs,
-    study,
-    verdicts,
 )
-from .certificates import certify_lmis, check_decrease, evaluate_blocks
+from .certificates import certify_lmis, evaluate_blocks
+from .checks import check_decrease
 from .designs import (
     clear_problem_cache,
     design_flf_nullsum,
@@ -64,7 +79,8 @@ from .designs import (
 )
 from .local import design_local
 from .models import TSModel
-from .plants import Plant, simulate_plant
+from .plant_simulation import simulate_plant
+from .plants import Plant
 from .polytope import derivative_vertices, symmetric_vertex_count
 from .results import DecreaseCheck, Design, LMIVerdict, LocalDesign
 from .sector import SectorModel, sector_model
@@ -82,23 +98,27 @@ __all__ = [
     "certificates",
     "certify_lmis",
     "check_decrease",
+    "checks",
     "clear_problem_cache",
     "derivative_vertices",
     "design_flf_nullsum",
     "design_global",
     "design_local",
     "design_quadratic",
+    "designs",
     "doa",
     "ensemble",
     "evaluate_blocks",
-    "examples",
+    "gradients",
     "lmis",
     "local",
     "methods",
+    "models",
+    "plant_simulation",
     "plants",
     "plots",
+    "polytope",
     "problem_cache_info",
-    "readings",
     "regions",
     "results",
     "search",
@@ -108,7 +128,5 @@ __all__ = [
     "simulate_plant",
     "simulation",
     "specs",
-    "study",
     "symmetric_vertex_count",
-    "verdicts",
 ]

@@ -128,8 +128,8 @@ from ._coefficients import (
     svec_index,
     variable_layout,
 )
+from ._outcomes import FarkasCertificate
 from .lmis import BlockLabel, VariableSpec
-from .results import FarkasCertificate
 
 #: The least-squares move of the multipliers towards the equations (a suggestion, not
 #: part of any proof) ignores singular values below this fraction of the largest.

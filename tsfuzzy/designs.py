@@ -52,7 +52,7 @@ are zero, solver form) are compiled once and re-solved with new model data throu
 (through :func:`tsfuzzy.lmis.vertex_products`) are parameters too, so a sweep over
 ``phi`` or ``lower``/``upper`` compiles once.
 
-:func:`tsfuzzy.certificates.check_decrease` is a second,
+:func:`tsfuzzy.checks.check_decrease` is a second,
 sampling-based certificate that uses only the recovered ``K``, ``L`` and ``P``.
 """
 
@@ -67,7 +67,6 @@ from numpy.typing import ArrayLike
 from . import _solve, _validation
 from . import methods as _methods
 from . import specs as _specs
-from ._deprecated import keyword_only, moved
 from .lmis import vertex_products
 from .models import TSModel, check_model
 from .polytope import box_vertices, derivative_vertices
@@ -88,12 +87,6 @@ __all__ = [
 _DERIVATIVE_SETS: tuple[str, ...] = ("polytope", "box")
 
 
-# names that lived here before (tsfuzzy._deprecated)
-__getattr__ = moved(__name__, {
-    "DecreaseCheck": "tsfuzzy.results:DecreaseCheck",
-    "check_decrease": "tsfuzzy.certificates:check_decrease",
-    "evaluate_blocks": "tsfuzzy.certificates:evaluate_blocks",
-})
 
 
 def clear_problem_cache() -> None:
@@ -102,8 +95,9 @@ def clear_problem_cache() -> None:
     Examples
     --------
     >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
     >>> tsf.clear_problem_cache()
-    >>> tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0)).feasible
+    >>> tsf.design_quadratic(examples.stabilization_example(0.0, 1.0)).feasible
     True
     """
     _solve.clear_cache()
@@ -135,9 +129,10 @@ def problem_cache_info() -> tuple:
     Examples
     --------
     >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
     >>> tsf.clear_problem_cache()
     >>> for b in (1.0, 1.2, 1.4):
-    ...     _ = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, b))
+    ...     _ = tsf.design_quadratic(examples.stabilization_example(0.0, b))
     >>> info = tsf.designs.problem_cache_info()
     >>> info.hits, info.misses, info.size
     (2, 1, 1)
@@ -293,10 +288,11 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0))
     >>> d.feasible
     True
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> fast = tsf.design_quadratic(model, decay_rate=0.3)
     >>> fast.feasible, fast.specs.decay_rate
     (True, 0.3)
@@ -312,7 +308,6 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
                   solver, solver_options, margin_tol, start, None, None, specs=specs)
 
 
-@keyword_only("alpha", "phi")
 @_with_spec_doc
 def design_flf_nullsum(model: TSModel, *, alpha: float, phi: ArrayLike,
                        solver: str | None = None, solver_options: dict | None = None,
@@ -355,7 +350,8 @@ def design_flf_nullsum(model: TSModel, *, alpha: float, phi: ArrayLike,
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> d = tsf.design_flf_nullsum(model, alpha=0.04, phi=1.0)
     >>> d.method, d.feasible, d.variables["Y"].shape
     ('nullsum', True, (2, 2))
@@ -373,7 +369,6 @@ def design_flf_nullsum(model: TSModel, *, alpha: float, phi: ArrayLike,
                   derivative_vertices(-phi, phi), specs=specs)
 
 
-@keyword_only("alpha", "phi")
 @_with_spec_doc
 def design_global(model: TSModel, *, alpha: float, phi: ArrayLike | None = None,
                   lower: ArrayLike | None = None, upper: ArrayLike | None = None,
@@ -453,7 +448,7 @@ def design_global(model: TSModel, *, alpha: float, phi: ArrayLike | None = None,
     constrained at all (they come out as whatever the solver returned for ``U_k``). A
     feasible design then proves the decrease of ``V`` only at states where the
     memberships do not change; along a trajectory on which some ``h_i`` moves, nothing
-    is proved (:func:`tsfuzzy.plants.simulate_plant` reports where ``|hdot_i|`` exceeds
+    is proved (:func:`tsfuzzy.plant_simulation.simulate_plant` reports where ``|hdot_i|`` exceeds
     the assumed bound). It is the limit of the conditions, not a stability test; for
     a guarantee that needs no bound on ``hdot`` use :func:`design_quadratic`, and for
     one that makes the bound hold use :func:`tsfuzzy.design_local` (Theorem 3, where
@@ -466,7 +461,8 @@ def design_global(model: TSModel, *, alpha: float, phi: ArrayLike | None = None,
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(a=8.0, b=1.4)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(a=8.0, b=1.4)
     >>> d = tsf.design_global(model, alpha=0.04, phi=1.0)
     >>> d.feasible, d.K.shape, d.L.shape
     (True, (2, 1, 2), (2, 1, 2))
@@ -510,7 +506,6 @@ def design_global(model: TSModel, *, alpha: float, phi: ArrayLike | None = None,
                   pattern_only=("vertices",), specs=specs)
 
 
-@keyword_only("alpha", "phi")
 def design_method(method: str, model: TSModel, *, alpha: float | None = None,
                   phi: ArrayLike | None = None, solver: str | None = None,
                   solver_options: dict | None = None,
@@ -546,11 +541,12 @@ def design_method(method: str, model: TSModel, *, alpha: float | None = None,
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> m = tsf.examples.stabilization_example(8.0, 1.6)
+    >>> from tsfuzzy.paper import examples
+    >>> m = examples.stabilization_example(8.0, 1.6)
     >>> [tsf.designs.design_method(k, m, alpha=0.04, phi=1.0).feasible
     ...  for k in tsf.methods.REGION_METHODS]
     [False, False, False, True]
-    >>> tsf.designs.design_method("quadratic", tsf.examples.stabilization_example(0.0, 1.0),
+    >>> tsf.designs.design_method("quadratic", examples.stabilization_example(0.0, 1.0),
     ...                           solver="SCS").feasible
     True
     """

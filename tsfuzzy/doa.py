@@ -8,8 +8,8 @@ argument does not cover), its area by two estimates (cell counting, and the shoe
 of the boundary polygon of the level-1 contour), the polygons, and whether the component
 stays clear of the box's edge. :func:`area_convergence` repeats it on finer grids.
 
-The audit of a local design on ``Omega*(1)`` (:func:`tsfuzzy.certificates.audit`, its
-:class:`~tsfuzzy.results.AuditResult` and :func:`tsfuzzy.certificates.lyapunov_derivative`)
+The audit of a local design on ``Omega*(1)`` (:func:`tsfuzzy.checks.audit`, its
+:class:`~tsfuzzy.results.AuditResult` and :func:`tsfuzzy.checks.lyapunov_derivative`)
 lives in :mod:`tsfuzzy.certificates` and is importable from here as well.
 """
 
@@ -25,7 +25,6 @@ from scipy import ndimage
 from scipy.optimize import brentq
 
 from . import _validation
-from ._deprecated import moved
 from ._validation import real_array
 from .models import TSModel, check_model
 
@@ -63,7 +62,8 @@ def lyapunov_values(model: TSModel, P: Any, X: ArrayLike) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> np.round(tsf.doa.lyapunov_values(ex.model, P, [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), 3)
     array([0.   , 0.528, 0.174])
@@ -112,7 +112,8 @@ class LevelSet:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> level = tsf.doa.level_set(ex.model, P, ex.xbar, resolution=21)
     >>> level.x1.shape, level.V.shape, level.mask.shape
@@ -149,7 +150,8 @@ class LevelSet:
         --------
         >>> import numpy as np
         >>> import tsfuzzy as tsf
-        >>> ex = tsf.examples.doa_example()
+        >>> from tsfuzzy.paper import examples
+        >>> ex = examples.doa_example()
         >>> P = np.stack([np.eye(2), np.eye(2)])
         >>> level = tsf.doa.level_set(ex.model, P, ex.xbar, resolution=21)
         >>> bool(np.all(level.V_component[~level.mask] > 1))
@@ -207,7 +209,8 @@ def level_set(model: TSModel, P: Any, xbar: ArrayLike, resolution: int = 401) ->
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> level = tsf.doa.level_set(ex.model, P, ex.xbar, resolution=21)
     >>> level.inside_box, level.n_components, round(level.area_polygon, 2)
@@ -274,7 +277,8 @@ class AreaStudy:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> study = tsf.doa.area_convergence(ex.model, P, ex.xbar, resolutions=(21, 41))
     >>> study.resolutions, study.area_cells.shape, study.diff_polygon.shape
@@ -307,7 +311,8 @@ def area_convergence(model: TSModel, P: Any, xbar: ArrayLike,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> study = tsf.doa.area_convergence(ex.model, P, ex.xbar, resolutions=(21, 41, 81))
     >>> np.round(study.area_polygon, 2)
@@ -323,13 +328,6 @@ def area_convergence(model: TSModel, P: Any, xbar: ArrayLike,
                      diff_cells=np.diff(ac), diff_polygon=np.diff(ap))
 
 
-# names that were served here before (tsfuzzy._deprecated); tsfuzzy.certificates, which
-# imports this module, is their home
-__getattr__ = moved(__name__, {
-    "AuditResult": "tsfuzzy.results:AuditResult",
-    "audit": "tsfuzzy.certificates:audit",
-    "lyapunov_derivative": "tsfuzzy.certificates:lyapunov_derivative",
-})
 
 
 # -- where a ray leaves a level set -------------------------------------------------------
@@ -401,6 +399,7 @@ def ray_exit(model: TSModel | None, P: Any, directions: ArrayLike, level: float 
 
     >>> import numpy as np
     >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
     >>> P = np.diag([0.25, 1.0])
     >>> s = tsf.doa.ray_exit(None, P, [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     >>> np.round(s, 4)
@@ -411,7 +410,7 @@ def ray_exit(model: TSModel | None, P: Any, directions: ArrayLike, level: float 
     The estimate ``Omega*(1)`` of a fuzzy Lyapunov function: the exit points lie on
     ``V = 1``.
 
-    >>> ex = tsf.examples.doa_example()
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> rays = np.array([[1.0, 0.0], [0.0, 1.0], [-0.6, 0.8]])
     >>> s = tsf.doa.ray_exit(ex.model, P, rays, xbar=ex.xbar)

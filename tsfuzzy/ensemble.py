@@ -24,8 +24,8 @@ array of initial states at once:
 
 The membership functions and their gradients are needed for many states at once; pass
 them as vectorised callables (``membership(X) -> (N, r)``, ``gradient(X) -> (N, r, n)``;
-for the paper's example, :func:`tsfuzzy.examples.doa_memberships` and
-:func:`tsfuzzy.examples.doa_gradients`).
+for the paper's example, :func:`tsfuzzy.paper.examples.doa_memberships` and
+:func:`tsfuzzy.paper.examples.doa_gradients`).
 They are checked against the model's own pointwise :meth:`tsfuzzy.TSModel.memberships`
 and :meth:`tsfuzzy.TSModel.gradients` at a few states. Without them the model's
 pointwise functions are called state by state (correct, but slow).
@@ -195,7 +195,8 @@ class EnsembleResult:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> res = tsf.ensemble.simulate_batch(ex.model, gains, [[0.5, 0.5], [-0.5, 1.0]],
@@ -293,7 +294,8 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
 
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> res = tsf.ensemble.simulate_batch(ex.model, gains, [[0.5, 0.5]], t_final=1.0,
@@ -318,7 +320,7 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
                              f"n = {model.n}, m = {model.m}")
         if not plant.is_affine:
             raise ValueError("plant must be input-affine (Plant.affine(f, g, n, m)) for "
-                             "the batched simulation; tsfuzzy.plants.simulate_plant "
+                             "the batched simulation; tsfuzzy.plant_simulation.simulate_plant "
                              "takes any plant, one initial state at a time")
 
     def f(X):
@@ -528,7 +530,8 @@ class Basin:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.zeros((2, 1, 2)))
     >>> b = tsf.ensemble.basin(ex.model, gains, ex.xbar, resolution=11, t_final=6.0,
@@ -566,7 +569,8 @@ class Basin:
         --------
         >>> import numpy as np
         >>> import tsfuzzy as tsf
-        >>> ex = tsf.examples.doa_example()
+        >>> from tsfuzzy.paper import examples
+        >>> ex = examples.doa_example()
         >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
         ...                              L=np.zeros((2, 1, 2)))
         >>> b = tsf.ensemble.basin(ex.model, gains, ex.xbar, resolution=11, t_final=6.0,
@@ -602,7 +606,8 @@ class Basin:
         --------
         >>> import numpy as np
         >>> import tsfuzzy as tsf
-        >>> ex = tsf.examples.doa_example()
+        >>> from tsfuzzy.paper import examples
+        >>> ex = examples.doa_example()
         >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
         ...                              L=np.zeros((2, 1, 2)))
         >>> b = tsf.ensemble.basin(ex.model, gains, ex.xbar, resolution=9, t_final=2.0,
@@ -675,7 +680,8 @@ def basin(model: TSModel, gains: Design | Gains, xbar: ArrayLike, resolution: in
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> b = tsf.ensemble.basin(ex.model, gains, ex.xbar, resolution=11, t_final=6.0,
@@ -733,7 +739,8 @@ def coverage(region: Basin, estimate: ArrayLike) -> dict[str, float]:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.zeros((2, 1, 2)))
     >>> b = tsf.ensemble.basin(ex.model, gains, ex.xbar, resolution=11, t_final=6.0,

@@ -243,7 +243,7 @@ def common_ellipse_blocks(V: dict, P_inv: Sequence) -> dict[str, list[Block]]:
 
     ``H > 0`` (family ``"H"``, strict) and ``H - P_i^{-1} <= 0`` for every ``i`` (family
     ``"HP"``): the ellipse ``x'H^{-1}x <= 1`` lies inside each ellipse ``x'P_i x <= 1``
-    (:func:`tsfuzzy.readings.common_ellipse` maximises ``log det H``).
+    (:func:`tsfuzzy.paper.readings.common_ellipse` maximises ``log det H``).
 
     Parameters
     ----------
@@ -291,7 +291,8 @@ def quadratic_blocks(V: dict, A: Sequence, B: Sequence, bmat: Callable) -> list[
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> V = {"X": np.eye(2), "M": [np.zeros((1, 2)), np.zeros((1, 2))]}
     >>> blocks = tsf.lmis.quadratic_blocks(V, list(model.A), list(model.B), np.block)
     >>> [label for label, _ in blocks]
@@ -430,7 +431,8 @@ def global_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> A, B, alpha = list(model.A), list(model.B), 0.1
     >>> V = {"T": [np.eye(2), np.eye(2)], "R": np.eye(2),
     ...      "S": [np.zeros((1, 2)), np.zeros((1, 2))], "U": [np.zeros((1, 2))] * 2}
@@ -498,7 +500,8 @@ def nullsum_blocks(V: dict, A: Sequence, B: Sequence, aA: Sequence, aB: Sequence
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> A, B, alpha = list(model.A), list(model.B), 0.1
     >>> V = {"T": [np.eye(2), np.eye(2)], "R": np.eye(2),
     ...      "S": [np.zeros((1, 2)), np.zeros((1, 2))], "Y": np.zeros((2, 2))}
@@ -639,7 +642,8 @@ def local_blocks(V: dict, A: Sequence, B: Sequence, alpha: float, phi: np.ndarra
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> A, B = list(ex.model.A), list(ex.model.B)
     >>> V = {"T": [np.eye(2)] * 2, "R": np.eye(2), "S": [np.zeros((1, 2))] * 2,
     ...      "U": [np.zeros((1, 2))] * 2, "H": np.eye(2)}

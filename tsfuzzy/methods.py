@@ -45,7 +45,8 @@ def model_data(model: Any, alpha: float | None) -> dict:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> data = tsf.methods.model_data(tsf.examples.stabilization_example(0.0, 1.0), 0.5)
+    >>> from tsfuzzy.paper import examples
+    >>> data = tsf.methods.model_data(examples.stabilization_example(0.0, 1.0), 0.5)
     >>> sorted(data), len(data["aA"]), data["alpha"]
     (['A', 'B', 'aA', 'aB', 'alpha'], 2, 0.5)
     """

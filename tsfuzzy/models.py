@@ -265,7 +265,8 @@ class TSModel:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> tsf.examples.stabilization_example(0.0, 1.0).weights([0.5, 0.5])
+        >>> from tsfuzzy.paper import examples
+        >>> examples.stabilization_example(0.0, 1.0).weights([0.5, 0.5])
         array([0.5, 0.5])
         """
         h = real_array(name, h)
@@ -316,7 +317,8 @@ class TSModel:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> tsf.examples.doa_example().model.state([1, 0])
+        >>> from tsfuzzy.paper import examples
+        >>> examples.doa_example().model.state([1, 0])
         array([1., 0.])
         """
         x = real_array("x", x)
@@ -339,7 +341,8 @@ class TSModel:
         --------
         >>> import numpy as np
         >>> import tsfuzzy as tsf
-        >>> model = tsf.examples.doa_example().model  # h_1 = (1 + sin x_1) / 2
+        >>> from tsfuzzy.paper import examples
+        >>> model = examples.doa_example().model  # h_1 = (1 + sin x_1) / 2
         >>> np.round(model.memberships([np.pi / 2, 0.0]), 3)
         array([1., 0.])
         """
@@ -386,7 +389,8 @@ class TSModel:
         --------
         >>> import numpy as np
         >>> import tsfuzzy as tsf
-        >>> model = tsf.examples.doa_example().model
+        >>> from tsfuzzy.paper import examples
+        >>> model = examples.doa_example().model
         >>> np.round(model.memberships_many([[np.pi / 2, 0.0], [0.0, 0.0]]), 3)
         array([[1. , 0. ],
                [0.5, 0.5]])
@@ -414,7 +418,8 @@ class TSModel:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> model = tsf.examples.doa_example().model
+        >>> from tsfuzzy.paper import examples
+        >>> model = examples.doa_example().model
         >>> model.gradients([0.0, 0.0])
         array([[ 0.5,  0. ],
                [-0.5,  0. ]])
@@ -455,7 +460,8 @@ class TSModel:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> model = tsf.examples.doa_example().model
+        >>> from tsfuzzy.paper import examples
+        >>> model = examples.doa_example().model
         >>> model.gradients_many([[0.0, 0.0], [0.0, 1.0]]).shape
         (2, 2, 2)
         """
@@ -482,7 +488,8 @@ class TSModel:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> model = tsf.examples.doa_example().model  # h = (1/2, 1/2) at x_1 = 0
+        >>> from tsfuzzy.paper import examples
+        >>> model = examples.doa_example().model  # h = (1/2, 1/2) at x_1 = 0
         >>> model.dynamics([0.0, 1.0], [1.0])
         array([-3. ,  3.5])
         """

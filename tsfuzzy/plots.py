@@ -74,7 +74,8 @@ def plot_feasibility_grid(ax, grid, methods=None, styles=None):
     >>> matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import tsfuzzy as tsf
-    >>> g = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, [0.0],
+    >>> from tsfuzzy.paper import examples
+    >>> g = tsf.regions.feasibility_grid(examples.stabilization_example, [0.0],
     ...                                  [1.0, 1.5], ["quadratic"], certify=False)
     >>> fig, ax = plt.subplots()
     >>> ax2 = tsf.plots.plot_feasibility_grid(ax, g)
@@ -129,7 +130,8 @@ def plot_frontier(ax, front, methods=None, styles=None):
     >>> matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import tsfuzzy as tsf
-    >>> f = tsf.regions.frontier(tsf.examples.stabilization_example, [0.0, 2.0],
+    >>> from tsfuzzy.paper import examples
+    >>> f = tsf.regions.frontier(examples.stabilization_example, [0.0, 2.0],
     ...                          ["quadratic"], tol=0.1, certify=False)
     >>> fig, ax = plt.subplots()
     >>> ax2 = tsf.plots.plot_frontier(ax, f)
@@ -212,7 +214,8 @@ def plot_level_set(ax, level, fill=False, **style):
     >>> import matplotlib.pyplot as plt
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> P = np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]])
     >>> level = tsf.doa.level_set(ex.model, P, ex.xbar, resolution=21)
     >>> fig, ax = plt.subplots()
@@ -262,7 +265,8 @@ def plot_phase_portrait(ax, model, design, xbar, density=21, mask=None, **style)
     >>> import matplotlib.pyplot as plt
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> fig, ax = plt.subplots()

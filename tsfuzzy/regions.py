@@ -1,7 +1,7 @@
 """Stabilization regions over a two-parameter family of TS models (the paper's section 3.1.1).
 
 A *family* is a callable ``family(a, b) -> TSModel``, such as
-:func:`tsfuzzy.examples.stabilization_example`. For several design methods this module
+:func:`tsfuzzy.paper.examples.stabilization_example`. For several design methods this module
 computes
 
 * :func:`feasibility_grid` -- which points of a grid ``a x b`` each method can stabilize
@@ -51,10 +51,9 @@ from numpy.typing import ArrayLike
 from . import _solve, _validation
 from . import designs as _designs
 from . import methods as _methods
-from ._deprecated import moved
 from ._sweep import certified_bisection, map_tasks
 from ._validation import integer, positive_scalar, real_array
-from .certificates import check_decrease
+from .checks import check_decrease
 from .models import TSModel
 from .results import DESIGN_VERDICTS, UNDECIDED
 
@@ -65,11 +64,6 @@ __all__ = [
     "frontier",
 ]
 
-# names that lived here before (tsfuzzy._deprecated)
-__getattr__ = moved(__name__, {
-    "METHODS": "tsfuzzy.methods:REGION_METHODS",
-    "design_method": "tsfuzzy.designs:design_method",
-})
 
 
 # -- result objects -------------------------------------------------------------------------
@@ -120,7 +114,8 @@ class FeasibilityGrid:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> g = tsf.regions.feasibility_grid(tsf.examples.stabilization_example, [0.0],
+    >>> from tsfuzzy.paper import examples
+    >>> g = tsf.regions.feasibility_grid(examples.stabilization_example, [0.0],
     ...                                  [1.0, 1.5], ["quadratic"])
     >>> g.verdict["quadratic"].tolist(), g.counts("quadratic")
     ([['feasible', 'infeasible']], {'feasible': 1, 'infeasible': 1, 'undecided': 0})
@@ -234,7 +229,8 @@ class Frontier:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> f = tsf.regions.frontier(tsf.examples.stabilization_example, [0.0], ["quadratic"],
+    >>> from tsfuzzy.paper import examples
+    >>> f = tsf.regions.frontier(examples.stabilization_example, [0.0], ["quadratic"],
     ...                          tol=0.1)
     >>> str(f.status["quadratic"][0]), f.b_max["quadratic"].shape
     ('bracketed', (1,))
@@ -382,7 +378,7 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
     ----------
     family : callable
         ``family(a, b)`` returns the :class:`~tsfuzzy.TSModel` at the point ``(a, b)``,
-        e.g. :func:`tsfuzzy.examples.stabilization_example`. Must be picklable when
+        e.g. :func:`tsfuzzy.paper.examples.stabilization_example`. Must be picklable when
         ``executor`` is a process pool.
     a : (na,) array_like
         Values of the first parameter.
@@ -427,7 +423,8 @@ def feasibility_grid(family: Callable[[float, float], TSModel], a: ArrayLike, b:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> g = tsf.regions.feasibility_grid(tsf.examples.stabilization_example,
+    >>> from tsfuzzy.paper import examples
+    >>> g = tsf.regions.feasibility_grid(examples.stabilization_example,
     ...                                  [0.0, 10.0], [1.0, 1.6], ["quadratic", "global"])
     >>> g.feasible["global"]
     array([[ True, False],
@@ -524,7 +521,8 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> f = tsf.regions.frontier(tsf.examples.stabilization_example, [10.0], ["global"],
+    >>> from tsfuzzy.paper import examples
+    >>> f = tsf.regions.frontier(examples.stabilization_example, [10.0], ["global"],
     ...                          tol=0.01)
     >>> str(f.status["global"][0]), bool(f.b_hi["global"][0] - f.b_lo["global"][0] <= 0.01)
     ('bracketed', True)

@@ -4,7 +4,9 @@
 of chapter 5), :class:`DecreaseCheck` (the sampled decrease of eq-der-lyap-fuzzy-new-cl)
 :class:`AuditResult` (chapter 6's audit of a local design, with the points where a
 check fails), :class:`AnswerCheck` (another solver's answer to a global condition,
-certified both ways), and the tolerances of the book's acceptance rule.
+certified both ways), and the tolerances of the book's acceptance rule. The verdict
+words, ``MARGIN_TOL`` and :class:`FarkasCertificate` belong to the solve layer
+(``tsfuzzy._outcomes``) and are re-exported here.
 """
 
 from __future__ import annotations
@@ -15,7 +17,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._deprecated import moved
+from ._outcomes import (
+    DESIGN_VERDICTS,
+    FEASIBLE,
+    INFEASIBLE,
+    MARGIN_TOL,
+    UNDECIDED,
+    FarkasCertificate,
+)
 from .models import TSModel
 
 __all__ = [
@@ -35,124 +44,12 @@ __all__ = [
     "LocalDesign",
 ]
 
-#: A global design is feasible iff every block's largest eigenvalue is ``< -MARGIN_TOL``.
-MARGIN_TOL = 1e-9
 #: Margin by which the strict inequalities of eq-theo-suff are posed in Theorem 3
 #: (``<= -EPS I``).
 EPS = 1e-6
 #: Tolerance on the non-strict families of Theorem 3 (eq-omega1, eq-qii / eq-qij,
 #: eq-xiuq, eq-lyapqf) in the numpy certificate.
 FAMILY_TOL = 1e-7
-
-
-#: Verdict of a design whose numbers pass the numpy re-evaluation of every block.
-FEASIBLE = "feasible"
-#: Verdict of a design whose solver's multipliers pass the Farkas check: no decision
-#: variables satisfy the blocks.
-INFEASIBLE = "infeasible"
-#: Verdict of a design that neither certificate decides.
-UNDECIDED = "undecided"
-#: The three verdicts of a design, in this order.
-DESIGN_VERDICTS = (FEASIBLE, INFEASIBLE, UNDECIDED)
-
-# names that lived here before (tsfuzzy._deprecated); tsfuzzy.verdicts.VERDICTS are the
-# words of the book's claims, a different vocabulary
-__getattr__ = moved(__name__, {"VERDICTS": "tsfuzzy.results:DESIGN_VERDICTS"})
-
-
-@dataclass(frozen=True)
-class FarkasCertificate:
-    """Outcome of the Farkas check of an infeasibility (``tsfuzzy._certify.farkas``).
-
-    Two kinds of proof are built from the solver's dual multipliers ``Z_k`` of the
-    block constraints (chapter 1 derives both; ``tsfuzzy._certify`` states every bound):
-    an *exact* certificate, multipliers within a proven distance of an exact solution
-    of ``sum_k <Z_k, F_kj> = 0`` and proven positive definite beyond it, so that no
-    decision variables satisfy the blocks; and a *bounded* one, proven positive
-    semidefinite multipliers whose residuals bound, by weak duality on the box
-    ``|x_j| <= 1``, the margin any point can reach.
-
-    Attributes
-    ----------
-    certified : bool
-        True if the check proves the blocks infeasible.
-    message : str
-        Why the check did not prove it (``""`` if it did).
-    blocks : int
-        Number of blocks whose multipliers the certificate uses (the others are zero).
-    min_eig : float
-        Smallest eigenvalue of the projected multipliers, normalised to total trace 1
-        (``nan`` if none were formed).
-    residual : float
-        ``||sum_k <Z_k, F_kj>||`` over the coordinates ``j`` after the projection.
-    delta : float
-        Bound on the distance from the projected multipliers to an exact certificate;
-        ``min_eig`` must exceed it (plus rounding).
-    dependencies : int
-        Directions of the decision coordinates that change no block (taken as exact).
-    constant : float
-        Lower bound of ``sum_k <Z_k, F_k0>`` (must be ``>= 0``; ``nan`` when the
-        blocks have no constant term, as the global designs).
-    reduced : bool
-        Whether the certificate holds for the blocks restricted to the range of the
-        solver's multipliers (``V_k' F_k V_k``, see ``tsfuzzy._certify``), which is the
-        case when those multipliers are singular.
-    multipliers : tuple of (label, (s, s) ndarray)
-        The certificate's multipliers ``Z_k``, one per block in the order of
-        :func:`tsfuzzy.evaluate_blocks` (zero for blocks outside the support),
-        normalised to total trace 1; empty unless ``certified``.
-    kind : {"exact", "bounded", ""}
-        ``"exact"``: the blocks have no solution at all (``min_eig``, ``delta``,
-        ``sigma_min`` are its numbers); ``"bounded"``: no ``x`` makes every strict block
-        ``<= -eps ||x||_inf I`` (weak duality on the box, homogeneous blocks), with
-        ``eps`` below the acceptance margin, so it never contradicts a feasible verdict;
-        ``""`` when nothing is certified.
-    eps : float
-        The bounded certificate's proven bound (``nan`` if none was formed; also
-        reported, as an upper bound of the margin any point of the box can reach, when
-        it is not small enough to decide).
-    sigma_min : float
-        The proven lower bound of the smallest singular value of the coefficient map
-        used by the exact certificate (``nan`` if not reached).
-
-    Examples
-    --------
-    >>> import tsfuzzy as tsf
-    >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(10.0, 2.0))
-    >>> d.verdict, d.infeasibility.certified
-    ('infeasible', True)
-    >>> bool(d.infeasibility.min_eig > d.infeasibility.delta)
-    True
-    """
-
-    certified: bool
-    message: str = ""
-    blocks: int = 0
-    min_eig: float = float("nan")
-    residual: float = float("nan")
-    delta: float = float("nan")
-    dependencies: int = 0
-    constant: float = float("nan")
-    reduced: bool = False
-    multipliers: tuple = field(default=(), repr=False)
-    kind: str = ""
-    eps: float = float("nan")
-    sigma_min: float = float("nan")
-
-    @property
-    def ok(self) -> bool:
-        """The result vocabulary's pass/fail: ``certified``."""
-        return self.certified
-
-    @property
-    def n_blocks(self) -> int:
-        """The result vocabulary's name of ``blocks`` (a count)."""
-        return self.blocks
-
-    @property
-    def n_dependencies(self) -> int:
-        """The result vocabulary's name of ``dependencies`` (a count)."""
-        return self.dependencies
 
 
 @dataclass(frozen=True, eq=False)
@@ -182,7 +79,8 @@ class AnswerCheck:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(10.0, 2.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(10.0, 2.0)
     >>> d = tsf.design_quadratic(model)
     >>> Z = [Z for _, Z in d.infeasibility.multipliers]
     >>> tsf.certificates.check_answer("quadratic", model, multipliers=Z).verdict
@@ -374,7 +272,8 @@ class Design:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0))
     >>> d.method, d.feasible, d.K.shape, d.L.shape, d.P.shape
     ('quadratic', True, (2, 1, 2), (2, 1, 2), (2, 2, 2))
     >>> bool(np.allclose(d.P[0], d.P[1])), bool(d.margin < 0)
@@ -436,10 +335,11 @@ class Design:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0))
+        >>> from tsfuzzy.paper import examples
+        >>> d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0))
         >>> d.require_gains() is None, d.has_gains
         (True, True)
-        >>> bad = tsf.design_quadratic(tsf.examples.stabilization_example(10.0, 2.0))
+        >>> bad = tsf.design_quadratic(examples.stabilization_example(10.0, 2.0))
         >>> bad.has_gains
         False
         >>> bad.require_gains()
@@ -493,7 +393,8 @@ class Design:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> d = tsf.design_global(tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04,
+        >>> from tsfuzzy.paper import examples
+        >>> d = tsf.design_global(examples.stabilization_example(8.0, 1.4), alpha=0.04,
         ...                       phi=1.0)
         >>> u = d.control([1.0, 0.0], hdot=[0.5, -0.5], h=[0.5, 0.5])
         >>> u.shape, bool(u[0] == (d.K_of([0.5, 0.5]) + d.L_of([0.5, -0.5]))[0, 0])
@@ -507,7 +408,7 @@ class Design:
 
 @dataclass(frozen=True)
 class DecreaseCheck:
-    """Outcome of :func:`tsfuzzy.certificates.check_decrease`.
+    """Outcome of :func:`tsfuzzy.checks.check_decrease`.
 
     Attributes
     ----------
@@ -525,7 +426,8 @@ class DecreaseCheck:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> d = tsf.design_global(tsf.examples.stabilization_example(8.0, 1.4), alpha=0.04, phi=1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.design_global(examples.stabilization_example(8.0, 1.4), alpha=0.04, phi=1.0)
     >>> c = tsf.check_decrease(d, n_samples=20)
     >>> c.ok, c.n_h, c.n_hdot  # 2 vertices + 1 edge midpoint + 20 random h; 2 vertices of D_p
     (True, 23, 2)
@@ -593,14 +495,15 @@ class LocalDesign(Design):
         None when the conditions do not prove it (two rules or one input with
         ``sum_v mu_v <= r - 1``, three or more rules with several inputs, or a design that
         is not feasible): the law may then be ill-posed somewhere on the estimate;
-        :func:`tsfuzzy.certificates.audit` counts the points where it is. Never False:
+        :func:`tsfuzzy.checks.audit` counts the points where it is. Never False:
         the LMIs alone cannot show an ill-posed loop.
 
     Examples
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> d = tsf.design_local(ex.model, alpha=0.006, phi=28.5, mu=0.83, xbar=ex.xbar, zeta=ex.zeta)
     >>> d.well_posed  # two rules, mu_1 + mu_2 = 1.66 > 1
     True
@@ -631,7 +534,7 @@ class LocalDesign(Design):
 
 @dataclass(frozen=True)
 class AuditResult:
-    """Outcome of :func:`tsfuzzy.certificates.audit`.
+    """Outcome of :func:`tsfuzzy.checks.audit`.
 
     Attributes
     ----------
@@ -673,12 +576,13 @@ class AuditResult:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(
     ...     K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...     L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]),
     ...     P=np.array([[[0.54, -0.218], [-0.218, 0.168]], [[0.387, -0.155], [-0.155, 0.18]]]))
-    >>> result = tsf.certificates.audit(ex.model, gains, phi=28.5, mu=0.83, xbar=ex.xbar,
+    >>> result = tsf.checks.audit(ex.model, gains, phi=28.5, mu=0.83, xbar=ex.xbar,
     ...                        resolution=21)
     >>> result.max_abs_hdot.shape, result.loop_failures, result.share_vdot
     ((2,), 0, 0.0)
@@ -738,10 +642,11 @@ class AuditResult:
         --------
         >>> import numpy as np
         >>> import tsfuzzy as tsf
-        >>> ex = tsf.examples.doa_example()
+        >>> from tsfuzzy.paper import examples
+        >>> ex = examples.doa_example()
         >>> gains = tsf.simulation.Gains(K=np.zeros((2, 1, 2)), L=np.zeros((2, 1, 2)),
         ...                              P=np.stack([np.eye(2)] * 2))
-        >>> result = tsf.certificates.audit(ex.model, gains, phi=28.5, xbar=ex.xbar, resolution=21)
+        >>> result = tsf.checks.audit(ex.model, gains, phi=28.5, xbar=ex.xbar, resolution=21)
         >>> result.ok, result.failing_points("vdot").shape[1]
         (False, 2)
         """

@@ -21,7 +21,7 @@ the user; the paper picks them "by a heuristic". This module searches them:
 Every result is certified: the returned design is re-solved at the best parameters and
 must be ``feasible`` by the package's numpy check; for :func:`best_alpha` it must also
 pass :func:`tsfuzzy.check_decrease`, and for :func:`doa_area_search`
-:func:`tsfuzzy.certificates.audit`. The grids take an optional ``executor``
+:func:`tsfuzzy.checks.audit`. The grids take an optional ``executor``
 (:class:`concurrent.futures.Executor`); the refinements are sequential.
 """
 
@@ -37,13 +37,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import optimize
 
-from . import _validation, certificates, designs, doa, regions
+from . import _validation, checks, designs, doa, regions
 from . import methods as _methods
 from . import specs as _specs
-from ._deprecated import keyword_only
 from ._sweep import certified_bisection, map_tasks
 from ._validation import positive_scalar, real_array
-from .certificates import check_decrease
+from .checks import check_decrease
 from .local import design_local
 from .models import TSModel, check_model
 from .results import Design, LocalDesign
@@ -118,7 +117,8 @@ class AlphaSearch(_Certified):
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> res = tsf.search.best_alpha(tsf.examples.stabilization_example, 10.0,
+    >>> from tsfuzzy.paper import examples
+    >>> res = tsf.search.best_alpha(examples.stabilization_example, 10.0,
     ...                             alphas=[0.01, 0.04, 0.1], refine=False, tol=0.05)
     >>> res.method, res.a, res.b_max.shape, res.evaluations.shape
     ('global', 10.0, (3,), (3, 2))
@@ -170,7 +170,7 @@ class DoaSearch(_Certified):
     design : LocalDesign
         The design at ``best``.
     audit : tsfuzzy.results.AuditResult
-        :func:`tsfuzzy.certificates.audit` of ``design``.
+        :func:`tsfuzzy.checks.audit` of ``design``.
     certified : bool
         ``design.feasible and audit.ok``.
     refine_message : str
@@ -266,7 +266,7 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
     Parameters
     ----------
     family : callable
-        ``family(a, b) -> TSModel``, e.g. :func:`tsfuzzy.examples.stabilization_example`
+        ``family(a, b) -> TSModel``, e.g. :func:`tsfuzzy.paper.examples.stabilization_example`
         (picklable for a process pool).
     a : float
         The first parameter of the family, fixed.
@@ -315,7 +315,8 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
 
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> res = tsf.search.best_alpha(tsf.examples.stabilization_example, 10.0,
+    >>> from tsfuzzy.paper import examples
+    >>> res = tsf.search.best_alpha(examples.stabilization_example, 10.0,
     ...                             alphas=[0.01, 0.04, 0.1], refine=False, tol=0.05)
     >>> bool(res.alpha in res.alphas), res.certified
     (True, True)
@@ -401,7 +402,7 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
     infeasible design scores 0. The grid ``alphas x phis x mus`` is evaluated first; the
     refinement then runs :func:`scipy.optimize.minimize` on
     ``(log10 alpha, log10 phi[, mu])`` from the best grid point. The best point is
-    certified: its design must be feasible and pass :func:`tsfuzzy.certificates.audit`; if it does
+    certified: its design must be feasible and pass :func:`tsfuzzy.checks.audit`; if it does
     not, the next best evaluated point is tried (up to five).
 
     Parameters
@@ -460,7 +461,8 @@ def doa_area_search(model: TSModel, xbar: ArrayLike, zeta: Sequence[ArrayLike], 
     grid point), so this example only shows the call and a check made before any design:
 
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> tsf.search.doa_area_search(ex.model, ex.xbar, ex.zeta, alphas=[0.006],
     ...                            phis=[28.5])  # doctest: +ELLIPSIS
     Traceback (most recent call last):
@@ -613,7 +615,7 @@ def _certify_best(space: _DoaSpace, y0: tuple, grid_area: float) -> tuple:
                          derivative_gain=space.dg)
         if not d.feasible:
             continue
-        au = certificates.audit(space.model, d, phi=p["phi"], mu=p["mu"], xbar=space.xbar)
+        au = checks.audit(space.model, d, phi=p["phi"], mu=p["mu"], xbar=space.xbar)
         design, audit, best, area = d, au, p, float(val)
         if au.ok:
             certified = True
@@ -657,7 +659,8 @@ class PhiSearch(_Certified):
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(8.0, 1.4)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(8.0, 1.4)
     >>> res = tsf.search.largest_phi(model, "global", alpha=0.04, bracket=(2.0, 8.0), rtol=0.5)
     >>> res.status, round(res.phi_max, 3), res.phi_hi, res.kind_hi
     ('bracketed', 2.828, 4.0, 'exact')
@@ -678,7 +681,6 @@ class PhiSearch(_Certified):
     kind_hi: str = ""
 
 
-@keyword_only("alpha")
 def largest_phi(model: TSModel, method: str, *, alpha: float,
                 bracket: tuple[float, float] = (1e-3, 1e3), rtol: float = 1e-3) -> PhiSearch:
     """The largest symmetric bound ``|hdot_i| <= phi`` for which a method is feasible.
@@ -714,7 +716,8 @@ def largest_phi(model: TSModel, method: str, *, alpha: float,
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(8.0, 1.4)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(8.0, 1.4)
     >>> res = tsf.search.largest_phi(model, "global", alpha=0.04, bracket=(2.0, 8.0), rtol=0.5)
     >>> res.status, bool(res.phi_hi / res.phi_max <= 1.5), res.n_designs
     ('bracketed', True, 4)
@@ -791,7 +794,8 @@ class SpecSearch(_Certified):
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> res = tsf.search.largest_decay_rate(model, "quadratic", bracket=(0.0, 4.0),
     ...                                     rtol=0.05)
     >>> res.status, res.certified, bool(res.best < res.limit)
@@ -909,7 +913,8 @@ def largest_decay_rate(model: TSModel, method: str, *, alpha: float | None = Non
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> res = tsf.search.largest_decay_rate(model, "global", alpha=0.04, phi=1.0,
     ...                                     bracket=(0.0, 4.0), rtol=0.05)
     >>> res.spec, res.status, res.design.specs.decay_rate == res.best
@@ -974,7 +979,8 @@ def smallest_input_bound(model: TSModel, method: str, X0: Any, *,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> res = tsf.search.smallest_input_bound(model, "quadratic", np.eye(2),
     ...                                       bracket=(0.1, 1e3), rtol=0.1)
     >>> res.status, bool(res.limit < res.best <= 1.1 * res.limit)
@@ -1014,7 +1020,8 @@ def smallest_gain_bound(model: TSModel, method: str, *, alpha: float | None = No
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> res = tsf.search.smallest_gain_bound(model, "quadratic", bracket=(0.1, 1e3),
     ...                                      rtol=0.1)
     >>> res.status, bool(abs(res.design.K).max() <= res.best)

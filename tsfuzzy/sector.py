@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike
 
 from . import _boxes, _validation
 from ._validation import real_array
-from .local import check_gradient
+from .gradients import check_gradient
 from .models import TSModel
 
 __all__ = ["DEFAULT_MARGIN", "SectorModel", "sector_model"]
@@ -73,7 +73,7 @@ class SectorModel:
         How ``zeta`` was obtained (an estimate by sampling, or why there is none).
     gradient_error : float
         The largest error of the model's gradients against finite differences of its
-        memberships on the region (:func:`tsfuzzy.local.check_gradient`).
+        memberships on the region (:func:`tsfuzzy.gradients.check_gradient`).
     premises : tuple of callable
         The premise functions ``z_j(x)``.
     premise_gradients : tuple of callable
@@ -131,7 +131,8 @@ class SectorModel:
         Examples
         --------
         >>> import tsfuzzy as tsf
-        >>> sm = tsf.examples.inverted_pendulum().sector
+        >>> from tsfuzzy.paper import examples
+        >>> sm = examples.inverted_pendulum().sector
         >>> sorted(sm.local_inputs), [z.shape for z in sm.local_inputs["zeta"]]
         (['xbar', 'zeta'], [(4, 2), (4, 2), (4, 2), (4, 2)])
         """
@@ -498,11 +499,12 @@ def sector_model(A_of_z: Callable[[np.ndarray], ArrayLike] | ArrayLike,
 
     Examples
     --------
-    The pendulum's exact sector model of :func:`tsfuzzy.examples.inverted_pendulum`:
+    The pendulum's exact sector model of :func:`tsfuzzy.paper.examples.inverted_pendulum`:
 
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> sm = tsf.examples.inverted_pendulum().sector
+    >>> from tsfuzzy.paper import examples
+    >>> sm = examples.inverted_pendulum().sector
     >>> sm.model.r, sm.provenance[1][:9]
     (4, 'estimate:')
     >>> h = sm.model.memberships([0.3, -0.5])

@@ -79,11 +79,12 @@ class Gains:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> gains.K.shape, gains.P is None
     ((2, 1, 2), True)
-    >>> ex = tsf.examples.doa_example()
+    >>> ex = examples.doa_example()
     >>> tsf.simulation.solve_hdot(ex.model, gains, [0.0, 0.0])
     array([0., 0.])
     """
@@ -216,7 +217,8 @@ def loop_matrix(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> tsf.simulation.loop_matrix(ex.model, gains, [0.0, 0.0])  # no loop at the origin
@@ -265,7 +267,8 @@ def solve_hdot(model: TSModel, design: Any, x: ArrayLike) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> hdot = tsf.simulation.solve_hdot(ex.model, gains, [0.5, 0.5])
@@ -314,7 +317,8 @@ def closed_loop_field(model: TSModel, design: Any, x: ArrayLike) -> tuple[np.nda
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> xdot, hdot, u = tsf.simulation.closed_loop_field(ex.model, gains, [0.5, 0.5])
@@ -348,7 +352,8 @@ def closed_loop(model: TSModel, design: Any) -> Callable[[float, np.ndarray],
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> f = tsf.simulation.closed_loop(ex.model, gains)
@@ -392,7 +397,8 @@ class SimulationResult:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> res = tsf.simulation.simulate(ex.model, gains, [0.5, 0.5], (0.0, 2.0),
@@ -456,7 +462,8 @@ def simulate(model: TSModel, design: Any, x0: ArrayLike,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> gains = tsf.simulation.Gains(K=np.array([[[11.003, -8.742]], [[12.179, -12.03]]]),
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> res = tsf.simulation.simulate(ex.model, gains, [0.5, 0.5], (0.0, 5.0),

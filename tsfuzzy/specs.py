@@ -135,7 +135,8 @@ class Specs:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> s = tsf.specs.parse(model, decay_rate=0.5, input_bound=(10.0, np.eye(2)))
     >>> s.decay_rate, s.u_max, len(s.initial), s.gain_K
     (0.5, 10.0, 1, None)
@@ -252,7 +253,8 @@ def parse(model: Any, *, decay_rate: Any = None, input_bound: Any = None,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> tsf.specs.parse(model, decay_rate=-1.0)
     Traceback (most recent call last):
         ...
@@ -324,7 +326,8 @@ def level(design: Any) -> float:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> d = tsf.design_quadratic(tsf.examples.stabilization_example(0.0, 1.0),
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0),
     ...                          input_bound=(100.0, 0.01 * np.eye(2)))
     >>> d.feasible, bool(tsf.specs.level(d) > 0)
     (True, True)
@@ -454,7 +457,8 @@ def with_specs(method: _methods.Method, specs: Specs | None) -> _methods.Method:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(0.0, 1.0)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(0.0, 1.0)
     >>> m = tsf.specs.with_specs(tsf.methods.get("quadratic"),
     ...                          tsf.specs.parse(model, gain_bound=50.0))
     >>> [s.name for s in m.variables(2, 2, 1)]

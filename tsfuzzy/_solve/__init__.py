@@ -61,8 +61,8 @@ import numpy as np
 
 from .._certify import accept, exact_dependencies, farkas, infeasible_message, primal
 from .._coefficients import Coefficients
+from .._outcomes import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
 from ..lmis import BlockLabel
-from ..results import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
 from .cache import CacheInfo, LRUCache
 from .clarabel import EARLY_STOP_RES, STOPPED_EARLY, early_stop_rule, run_clarabel
 from .direct import DIRECT_MIN_ENTRIES, bounded_form, solve_bounded

@@ -24,14 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _solve
-from . import methods as _methods
-from .certificates import gain_form_margins
-from .lmis import Q_FORMS, X_CORNERS
-from .local import design_local
-from .models import TSModel
-from .polytope import derivative_vertices
-from .results import LocalDesign
+from .. import _solve
+from .. import methods as _methods
+from ..certificates import gain_form_margins
+from ..lmis import Q_FORMS, X_CORNERS
+from ..local import design_local
+from ..models import TSModel
+from ..polytope import derivative_vertices
+from ..results import LocalDesign
 
 __all__ = [
     "Reading",
@@ -87,7 +87,8 @@ class Reading:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> reading = tsf.readings.Reading("box 2.5", np.array([2.5, 1.35 * np.pi]))
+    >>> from tsfuzzy.paper import readings
+    >>> reading = readings.Reading("box 2.5", np.array([2.5, 1.35 * np.pi]))
     >>> reading.q_form, reading.x_corner
     ('statement', '(1-mu)^2')
     """
@@ -129,12 +130,13 @@ class ReadingResult:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples, readings
+    >>> ex = examples.doa_example()
     >>> K = np.array([[[13.755, -11.2376]], [[14.9228, -14.5855]]])
     >>> L = np.array([[[-0.1496, 0.1481]], [[0.1496, -0.1481]]])
     >>> P = np.array([[[0.3621, -0.1559], [-0.1559, 0.1227]],
     ...               [[0.2596, -0.1136], [-0.1136, 0.1296]]])
-    >>> res = tsf.readings.diagnose(ex.model, K, L, P, [tsf.readings.Reading("as stated",
+    >>> res = readings.diagnose(ex.model, K, L, P, [readings.Reading("as stated",
     ...                             ex.xbar)], alpha=0.006, phi=28.5, mu=0.83, zeta=ex.zeta)
     >>> res[0].violated
     {'omega1': 3, 'Q': 12, 'X': 8}
@@ -180,20 +182,21 @@ def diagnose(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples, readings
+    >>> ex = examples.doa_example()
     >>> K = np.array([[[13.755, -11.2376]], [[14.9228, -14.5855]]])
     >>> L = np.array([[[-0.1496, 0.1481]], [[0.1496, -0.1481]]])
     >>> P = np.array([[[0.3621, -0.1559], [-0.1559, 0.1227]],
     ...               [[0.2596, -0.1136], [-0.1136, 0.1296]]])
-    >>> wide = tsf.readings.Reading("box 2.5", np.array([2.5, 1.35 * np.pi]))
-    >>> res = tsf.readings.diagnose(ex.model, K, L, P, [wide], alpha=0.006, phi=28.5,
+    >>> wide = readings.Reading("box 2.5", np.array([2.5, 1.35 * np.pi]))
+    >>> res = readings.diagnose(ex.model, K, L, P, [wide], alpha=0.006, phi=28.5,
     ...                             mu=0.83, zeta=ex.zeta)
     >>> res[0].design.feasible, sorted(res[0].difference)
     (True, ['K', 'L', 'P'])
     """
     K, L, P = _matrices(model, K, L, P)
     if not all(isinstance(rd, Reading) for rd in readings):
-        raise TypeError("readings must be a sequence of tsfuzzy.readings.Reading")
+        raise TypeError("readings must be a sequence of tsfuzzy.paper.readings.Reading")
     out = []
     for rd in readings:
         d = design_local(model, alpha=alpha, phi=phi, mu=mu, xbar=rd.xbar, zeta=zeta, q_form=rd.q_form,
@@ -240,12 +243,13 @@ def decrease_margin(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples, readings
+    >>> ex = examples.doa_example()
     >>> K = np.array([[[13.755, -11.2376]], [[14.9228, -14.5855]]])
     >>> L = np.array([[[-0.1496, 0.1481]], [[0.1496, -0.1481]]])
     >>> P = np.array([[[0.3621, -0.1559], [-0.1559, 0.1227]],
     ...               [[0.2596, -0.1136], [-0.1136, 0.1296]]])
-    >>> bool(tsf.readings.decrease_margin(ex.model, K, L, P, phi=28.5) < 0)
+    >>> bool(readings.decrease_margin(ex.model, K, L, P, phi=28.5) < 0)
     True
     """
     K, L, P = _matrices(model, K, L, P)
@@ -293,7 +297,8 @@ def common_ellipse(P: ArrayLike) -> tuple[np.ndarray, float]:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> H, log_det = tsf.readings.common_ellipse([np.diag([1.0, 4.0]), np.diag([4.0, 1.0])])
+    >>> from tsfuzzy.paper import readings
+    >>> H, log_det = readings.common_ellipse([np.diag([1.0, 4.0]), np.diag([4.0, 1.0])])
     >>> np.round(H, 3), round(log_det, 3)
     (array([[0.25, 0.  ],
            [0.  , 0.25]]), -2.773)
@@ -368,12 +373,13 @@ def rounding_margins(model: TSModel, K: ArrayLike, L: ArrayLike, P: ArrayLike,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples, readings
+    >>> ex = examples.doa_example()
     >>> K = np.array([[[13.755, -11.2376]], [[14.9228, -14.5855]]])
     >>> L = np.array([[[-0.1496, 0.1481]], [[0.1496, -0.1481]]])
     >>> P = np.array([[[0.3621, -0.1559], [-0.1559, 0.1227]],
     ...               [[0.2596, -0.1141], [-0.1141, 0.1296]]])
-    >>> low = tsf.readings.rounding_margins(ex.model, K, L, P, 28.5, 0.83, ex.xbar, ex.zeta,
+    >>> low = readings.rounding_margins(ex.model, K, L, P, 28.5, 0.83, ex.xbar, ex.zeta,
     ...                                     n=20)
     >>> {f: sum(v > 0 for v in blocks.values()) for f, blocks in low.items()}
     {'omega1': 2, 'Q': 12, 'X': 8}

@@ -2,8 +2,8 @@
 
 The paper's general claim is that the new law "is less conservative than previous
 approaches" (abstract, section 1). This module measures it over many seeded random TS
-models (:func:`tsfuzzy.examples.random_model`, or the sector models of random plants,
-:func:`tsfuzzy.examples.random_plant`: :attr:`StudyConfig.population`): for every
+models (:func:`tsfuzzy.paper.examples.random_model`, or the sector models of random plants,
+:func:`tsfuzzy.paper.examples.random_plant`: :attr:`StudyConfig.population`): for every
 model, the four global
 methods of :data:`tsfuzzy.methods.REGION_METHODS` (quadratic PDC, the null-sum bound,
 Theorem 2 without and with ``L``) on a small grid of ``alpha`` and ``phi``, and the
@@ -46,11 +46,12 @@ from typing import Any
 
 import numpy as np
 
-from . import designs, examples, methods
-from ._validation import integer, positive_scalar
-from .certificates import check_decrease
-from .results import DESIGN_VERDICTS
-from .search import largest_phi
+from .. import designs, methods
+from .._validation import integer, positive_scalar
+from ..checks import check_decrease
+from ..results import DESIGN_VERDICTS
+from ..search import largest_phi
+from . import examples
 
 __all__ = [
     "COLUMNS",
@@ -145,9 +146,9 @@ class StudyConfig:
     closed_loop_samples : int
         Samples of ``h`` of :func:`tsfuzzy.check_decrease` for feasible grid designs.
     population : {"random", "plants"}
-        Which models: ``"random"`` (default), :func:`tsfuzzy.examples.random_model`'s
+        Which models: ``"random"`` (default), :func:`tsfuzzy.paper.examples.random_model`'s
         unstructured rules; ``"plants"``, the exact sector models of
-        :func:`tsfuzzy.examples.random_plant` (``p = log2 r`` premise variables, so
+        :func:`tsfuzzy.paper.examples.random_plant` (``p = log2 r`` premise variables, so
         every ``r`` must be a power of two), built like real plants.
 
     Raises
@@ -160,7 +161,7 @@ class StudyConfig:
 
     Examples
     --------
-    >>> from tsfuzzy.study import StudyConfig
+    >>> from tsfuzzy.paper.study import StudyConfig
     >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=3)
     >>> cfg.n_models, len(cfg.tasks()), cfg.rows_per_model
     (3, 3, 31)
@@ -293,15 +294,15 @@ def study_model(config: StudyConfig, seed: int, r: int, n: int,
     Returns
     -------
     model : TSModel
-        :func:`tsfuzzy.examples.random_model` (population ``"random"``) or the sector
-        model of :func:`tsfuzzy.examples.random_plant` with ``p = log2 r``
+        :func:`tsfuzzy.paper.examples.random_model` (population ``"random"``) or the sector
+        model of :func:`tsfuzzy.paper.examples.random_plant` with ``p = log2 r``
         (``"plants"``).
     spreads : (float, float)
         ``(spread_a, spread_b)`` of a random model; nan for a plant, which has none.
 
     Examples
     --------
-    >>> from tsfuzzy.study import StudyConfig, study_model
+    >>> from tsfuzzy.paper.study import StudyConfig, study_model
     >>> cfg = StudyConfig(rules=(4,), states=(2,), inputs=(1,), population="plants")
     >>> model, spreads = study_model(cfg, 0, 4, 2, 1)
     >>> model.r, spreads
@@ -341,7 +342,7 @@ def model_rows(config: StudyConfig, seed: int, r: int, n: int,
 
     Examples
     --------
-    >>> from tsfuzzy.study import StudyConfig, model_rows
+    >>> from tsfuzzy.paper.study import StudyConfig, model_rows
     >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=1,
     ...                   alphas=(0.1,), phis=(1.0,), methods=("quadratic", "global"))
     >>> rows, process = model_rows(cfg, 0, 2, 2, 1)
@@ -455,7 +456,7 @@ def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from tsfuzzy.study import COLUMNS, read_rows, write_rows
+    >>> from tsfuzzy.paper.study import COLUMNS, read_rows, write_rows
     >>> row = dict.fromkeys(COLUMNS)
     >>> row.update(seed=0, r=2, n=2, m=1, method="quadratic", kind="grid",
     ...            verdict="feasible", margin=-0.25)
@@ -510,7 +511,7 @@ def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from tsfuzzy.study import read_rows
+    >>> from tsfuzzy.paper.study import read_rows
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "other.csv"
     >>> _ = path.write_text("a,b\n1,2\n")
     >>> read_rows(path)
@@ -564,7 +565,7 @@ def verdict_changes(before: Sequence[dict], after: Sequence[dict]) -> Counter:
     Examples
     --------
     >>> import math
-    >>> from tsfuzzy.study import verdict_changes
+    >>> from tsfuzzy.paper.study import verdict_changes
     >>> row = {"seed": 0, "r": 2, "n": 2, "m": 1, "method": "global", "kind": "grid",
     ...        "alpha": 0.1, "phi": 1.0}
     >>> dict(verdict_changes([dict(row, verdict="infeasible")],
@@ -610,7 +611,7 @@ class StudyRun:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from tsfuzzy.study import StudyConfig, run_study
+    >>> from tsfuzzy.paper.study import StudyConfig, run_study
     >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=1,
     ...                   alphas=(0.1,), phis=(1.0,), methods=("quadratic",))
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "rows.csv"
@@ -777,7 +778,7 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from tsfuzzy.study import StudyConfig, run_study
+    >>> from tsfuzzy.paper.study import StudyConfig, run_study
     >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=2,
     ...                   alphas=(0.1,), phis=(1.0,), methods=("quadratic", "global"))
     >>> out = pathlib.Path(tempfile.mkdtemp()) / "rows.csv"
@@ -884,7 +885,7 @@ def row_key(row: dict) -> tuple:
     Examples
     --------
     >>> import math
-    >>> from tsfuzzy.study import row_key
+    >>> from tsfuzzy.paper.study import row_key
     >>> row_key({"seed": 3, "r": 2, "n": 2, "m": 1, "method": "global",
     ...          "kind": "phi_max", "alpha": 0.1, "phi": 4.2})
     (3, 2, 2, 1, 'global', 'phi_max', 0.1, None)
@@ -929,7 +930,7 @@ def phi_gains(rows: Sequence[dict], with_l: str = "global",
     Examples
     --------
     >>> import math
-    >>> from tsfuzzy.study import COLUMNS, phi_gains
+    >>> from tsfuzzy.paper.study import COLUMNS, phi_gains
     >>> def search(method, phi, status):
     ...     row = dict.fromkeys(COLUMNS, math.nan)
     ...     row.update(seed=0, r=2, n=2, m=1, method=method, kind="phi_max", phi=phi,
@@ -993,7 +994,7 @@ def wilson_interval(k: int, n: int, *, z: float = Z95) -> tuple[float, float]:
 
     Examples
     --------
-    >>> from tsfuzzy.study import wilson_interval
+    >>> from tsfuzzy.paper.study import wilson_interval
     >>> [round(x, 2) for x in wilson_interval(27, 46)]
     [0.44, 0.72]
     >>> lo, hi = wilson_interval(0, 100)
@@ -1049,7 +1050,7 @@ def strict_gains(rows: Sequence[dict], with_l: str = "global",
     Examples
     --------
     >>> import math
-    >>> from tsfuzzy.study import COLUMNS, strict_gains
+    >>> from tsfuzzy.paper.study import COLUMNS, strict_gains
     >>> def search(method, phi, phi_hi, status):
     ...     row = dict.fromkeys(COLUMNS, math.nan)
     ...     row.update(seed=0, r=2, n=2, m=1, method=method, kind="phi_max", alpha=0.1,
@@ -1129,7 +1130,7 @@ def claim_rules(rows: Sequence[dict], *, threshold: float = 0.05) -> dict:
     Examples
     --------
     >>> import math
-    >>> from tsfuzzy.study import COLUMNS, claim_rules
+    >>> from tsfuzzy.paper.study import COLUMNS, claim_rules
     >>> def row(method, kind, verdict, **values):
     ...     out = dict.fromkeys(COLUMNS, math.nan)
     ...     out.update(seed=0, r=2, n=2, m=1, method=method, kind=kind, verdict=verdict,
@@ -1222,7 +1223,7 @@ def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
 
     Examples
     --------
-    >>> from tsfuzzy.study import StudyConfig, model_rows, summarize
+    >>> from tsfuzzy.paper.study import StudyConfig, model_rows, summarize
     >>> cfg = StudyConfig(rules=(2,), states=(2,), inputs=(1,), models_per_size=1,
     ...                   alphas=(0.1,), phis=(1.0,))
     >>> rows, _ = model_rows(cfg, 0, 2, 2, 1)

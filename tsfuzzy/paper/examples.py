@@ -27,13 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import integer, positive_scalar, real_array
+from .._validation import integer, positive_scalar, real_array
 
 #: The range of the two spreads of :func:`random_model` (log-uniform between them).
 SPREAD_RANGE: tuple[float, float] = (0.1, 3.0)
-from .models import TSModel
-from .plants import Plant
-from .sector import SectorModel, sector_model
+from ..models import TSModel
+from ..plants import Plant
+from ..sector import SectorModel, sector_model
 
 __all__ = [
     "PLANT_SCALES",
@@ -75,7 +75,8 @@ def stabilization_example(a: float, b: float) -> TSModel:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.stabilization_example(a=2.0, b=1.5)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(a=2.0, b=1.5)
     >>> model
     TSModel(r=2, n=2, m=1, membership=no, gradient=no)
     >>> model.A[1]
@@ -109,10 +110,11 @@ class LocalExample:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
-    >>> isinstance(ex, tsf.examples.LocalExample)
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
+    >>> isinstance(ex, examples.LocalExample)
     True
-    >>> small = tsf.examples.LocalExample(model=ex.model, xbar=np.array([1.0, 1.0]),
+    >>> small = examples.LocalExample(model=ex.model, xbar=np.array([1.0, 1.0]),
     ...                                   zeta=ex.zeta)
     >>> small.xbar, len(small.zeta)
     (array([1., 1.]), 2)
@@ -149,7 +151,8 @@ def doa_example() -> LocalExample:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
     >>> ex.model
     TSModel(r=2, n=2, m=1, membership=yes, gradient=yes)
     >>> np.round(ex.xbar, 3)
@@ -200,7 +203,8 @@ def doa_memberships(X: ArrayLike) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> H = tsf.examples.doa_memberships([[np.pi / 6, 0.0], [0.0, 1.0]])
+    >>> from tsfuzzy.paper import examples
+    >>> H = examples.doa_memberships([[np.pi / 6, 0.0], [0.0, 1.0]])
     >>> np.round(H, 3)
     array([[0.75, 0.25],
            [0.5 , 0.5 ]])
@@ -235,8 +239,9 @@ def doa_gradients(X: ArrayLike) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.doa_example()
-    >>> G = tsf.examples.doa_gradients([[np.pi / 3, 0.0]])
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.doa_example()
+    >>> G = examples.doa_gradients([[np.pi / 3, 0.0]])
     >>> G.shape, np.round(G[0], 3)
     ((1, 2, 2), array([[ 0.25,  0.  ],
            [-0.25,  0.  ]]))
@@ -249,7 +254,7 @@ def doa_gradients(X: ArrayLike) -> np.ndarray:
     ...                              L=np.array([[[-0.13, 0.134]], [[0.13, -0.134]]]))
     >>> res = tsf.ensemble.simulate_batch(
     ...     ex.model, gains, [[0.5, 0.5], [-0.5, 1.0]], t_final=8.0, dt=0.01, box=ex.xbar,
-    ...     membership=tsf.examples.doa_memberships, gradient=tsf.examples.doa_gradients)
+    ...     membership=examples.doa_memberships, gradient=examples.doa_gradients)
     >>> res.status
     array([1, 1])
     """
@@ -281,7 +286,8 @@ class PlantExample:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.inverted_pendulum()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.inverted_pendulum()
     >>> ex.plant, ex.approximation.r, ex.sector.model.r
     (Plant('inverted pendulum', n=2, m=1, input-affine: yes), 2, 4)
     """
@@ -391,7 +397,8 @@ def inverted_pendulum(angle: float = np.radians(88.0), velocity: float = 4.0) ->
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.inverted_pendulum()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.inverted_pendulum()
     >>> x, u = np.array([1.2, -0.8]), np.array([3.0])
     >>> bool(np.allclose(ex.sector.model.dynamics(x, u), ex.plant.field(x, u)))
     True
@@ -499,7 +506,8 @@ def double_well(half_width: float = 1.5, damping: float = 1.0,
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.double_well()
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.double_well()
     >>> ex.sector.bounds
     array([[0.  , 2.25],
            [0.  , 2.25]])
@@ -550,7 +558,8 @@ def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> 
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> S = tsf.examples.random_spd(np.random.default_rng(0), 3, shift=0.5)
+    >>> from tsfuzzy.paper import examples
+    >>> S = examples.random_spd(np.random.default_rng(0), 3, shift=0.5)
     >>> S.shape, bool(np.allclose(S, S.T)), bool(np.linalg.eigvalsh(S).min() >= 0.5)
     ((3, 3), True, True)
     """
@@ -616,13 +625,14 @@ def random_model(seed: int, r: int, n: int, m: int, *, spread_a: float | None = 
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> model = tsf.examples.random_model(7, r=3, n=2, m=1)
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.random_model(7, r=3, n=2, m=1)
     >>> model
     TSModel(r=3, n=2, m=1, membership=no, gradient=no)
-    >>> again = tsf.examples.random_model(7, 3, 2, 1)
+    >>> again = examples.random_model(7, 3, 2, 1)
     >>> bool(np.array_equal(model.A, again.A) and np.array_equal(model.B, again.B))
     True
-    >>> tsf.examples.random_model(7, 3, 2, 1, spread_a=0.0)
+    >>> examples.random_model(7, 3, 2, 1, spread_a=0.0)
     Traceback (most recent call last):
         ...
     ValueError: spread_a must be a finite number > 0, got 0.0
@@ -656,8 +666,9 @@ def random_spreads(seed: int, r: int, n: int, m: int) -> tuple[float, float]:
     Examples
     --------
     >>> import tsfuzzy as tsf
-    >>> sa, sb = tsf.examples.random_spreads(7, 3, 2, 1)
-    >>> bool(tsf.examples.SPREAD_RANGE[0] <= min(sa, sb) <= tsf.examples.SPREAD_RANGE[1])
+    >>> from tsfuzzy.paper import examples
+    >>> sa, sb = examples.random_spreads(7, 3, 2, 1)
+    >>> bool(examples.SPREAD_RANGE[0] <= min(sa, sb) <= examples.SPREAD_RANGE[1])
     True
     """
     drawn = _spreads(np.random.default_rng(_key(seed, r, n, m)))
@@ -752,7 +763,8 @@ def random_plant(seed: int, p: int, n: int, m: int) -> PlantExample:
     --------
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> ex = tsf.examples.random_plant(3, p=2, n=3, m=1)
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.random_plant(3, p=2, n=3, m=1)
     >>> ex.sector.model
     TSModel(r=4, n=3, m=1, membership=yes, gradient=yes, region=yes)
     >>> x, u = 0.5 * ex.sector.region[1], np.array([0.3])

@@ -1,0 +1,127 @@
+"""The solve-and-certify layer's own vocabulary: the verdict words, the acceptance margin,
+and the outcome of the Farkas check.
+
+The private solve layer (``tsfuzzy._solve``, ``tsfuzzy._certify``) decides every design
+in these words; the public result objects (:mod:`tsfuzzy.results`) re-export them, so that
+nothing below the designs imports a design's module.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = [
+    "DESIGN_VERDICTS",
+    "FEASIBLE",
+    "INFEASIBLE",
+    "MARGIN_TOL",
+    "UNDECIDED",
+    "FarkasCertificate",
+]
+
+#: A global design is feasible iff every block's largest eigenvalue is ``< -MARGIN_TOL``.
+MARGIN_TOL = 1e-9
+#: Verdict of a design whose numbers pass the numpy re-evaluation of every block.
+FEASIBLE = "feasible"
+#: Verdict of a design whose solver's multipliers pass the Farkas check: no decision
+#: variables satisfy the blocks.
+INFEASIBLE = "infeasible"
+#: Verdict of a design that neither certificate decides.
+UNDECIDED = "undecided"
+#: The three verdicts of a design, in this order.
+DESIGN_VERDICTS = (FEASIBLE, INFEASIBLE, UNDECIDED)
+
+@dataclass(frozen=True)
+class FarkasCertificate:
+    """Outcome of the Farkas check of an infeasibility (``tsfuzzy._certify.farkas``).
+
+    Two kinds of proof are built from the solver's dual multipliers ``Z_k`` of the
+    block constraints (chapter 1 derives both; ``tsfuzzy._certify`` states every bound):
+    an *exact* certificate, multipliers within a proven distance of an exact solution
+    of ``sum_k <Z_k, F_kj> = 0`` and proven positive definite beyond it, so that no
+    decision variables satisfy the blocks; and a *bounded* one, proven positive
+    semidefinite multipliers whose residuals bound, by weak duality on the box
+    ``|x_j| <= 1``, the margin any point can reach.
+
+    Attributes
+    ----------
+    certified : bool
+        True if the check proves the blocks infeasible.
+    message : str
+        Why the check did not prove it (``""`` if it did).
+    blocks : int
+        Number of blocks whose multipliers the certificate uses (the others are zero).
+    min_eig : float
+        Smallest eigenvalue of the projected multipliers, normalised to total trace 1
+        (``nan`` if none were formed).
+    residual : float
+        ``||sum_k <Z_k, F_kj>||`` over the coordinates ``j`` after the projection.
+    delta : float
+        Bound on the distance from the projected multipliers to an exact certificate;
+        ``min_eig`` must exceed it (plus rounding).
+    dependencies : int
+        Directions of the decision coordinates that change no block (taken as exact).
+    constant : float
+        Lower bound of ``sum_k <Z_k, F_k0>`` (must be ``>= 0``; ``nan`` when the
+        blocks have no constant term, as the global designs).
+    reduced : bool
+        Whether the certificate holds for the blocks restricted to the range of the
+        solver's multipliers (``V_k' F_k V_k``, see ``tsfuzzy._certify``), which is the
+        case when those multipliers are singular.
+    multipliers : tuple of (label, (s, s) ndarray)
+        The certificate's multipliers ``Z_k``, one per block in the order of
+        :func:`tsfuzzy.evaluate_blocks` (zero for blocks outside the support),
+        normalised to total trace 1; empty unless ``certified``.
+    kind : {"exact", "bounded", ""}
+        ``"exact"``: the blocks have no solution at all (``min_eig``, ``delta``,
+        ``sigma_min`` are its numbers); ``"bounded"``: no ``x`` makes every strict block
+        ``<= -eps ||x||_inf I`` (weak duality on the box, homogeneous blocks), with
+        ``eps`` below the acceptance margin, so it never contradicts a feasible verdict;
+        ``""`` when nothing is certified.
+    eps : float
+        The bounded certificate's proven bound (``nan`` if none was formed; also
+        reported, as an upper bound of the margin any point of the box can reach, when
+        it is not small enough to decide).
+    sigma_min : float
+        The proven lower bound of the smallest singular value of the coefficient map
+        used by the exact certificate (``nan`` if not reached).
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.design_quadratic(examples.stabilization_example(10.0, 2.0))
+    >>> d.verdict, d.infeasibility.certified
+    ('infeasible', True)
+    >>> bool(d.infeasibility.min_eig > d.infeasibility.delta)
+    True
+    """
+
+    certified: bool
+    message: str = ""
+    blocks: int = 0
+    min_eig: float = float("nan")
+    residual: float = float("nan")
+    delta: float = float("nan")
+    dependencies: int = 0
+    constant: float = float("nan")
+    reduced: bool = False
+    multipliers: tuple = field(default=(), repr=False)
+    kind: str = ""
+    eps: float = float("nan")
+    sigma_min: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        """The result vocabulary's pass/fail: ``certified``."""
+        return self.certified
+
+    @property
+    def n_blocks(self) -> int:
+        """The result vocabulary's name of ``blocks`` (a count)."""
+        return self.blocks
+
+    @property
+    def n_dependencies(self) -> int:
+        """The result vocabulary's name of ``dependencies`` (a count)."""
+        return self.dependencies
