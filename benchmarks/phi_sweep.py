@@ -18,7 +18,7 @@ Both runs must give the same answers: the script reports how many feasible flags
 compilations of ``tsfuzzy.search.largest_phi`` on the same model.
 
 *Infeasible sweep* (issue 28): 20 designs of Theorem 2 at ``phi`` from 0.1 to 3 on a
-random model of r = 3, n = 2 (``tsf.examples.random_model(INFEASIBLE_SEED, 3, 2, 1)``),
+random model of r = 3, n = 2 (``examples.random_model(INFEASIBLE_SEED, 3, 2, 1)``),
 where every design is infeasible, so that each one pays for its Farkas check. The first
 design compiles; over the others (one compiled problem, the coefficients of the
 structure extracted once for the Farkas check of every design) the script reports the
@@ -26,6 +26,15 @@ total wall time against the total of Clarabel's own time (target: at most 1.5), 
 verdict counts, and the time to extract the coefficients of the structure once
 (``Compiled.coefficient_map``, the median of ``EXTRACT_REPEATS`` builds) against one
 Clarabel solve (the median over the designs; target: at most one solve).
+
+*Another entry cached* (issue 38, item 5): the same infeasible sweep timed (a) with the
+cache holding only the sweep's own compiled problem, and (b) after one design of
+Theorem 2 at r = ``OTHER_R`` (``examples.random_model(OTHER_SEED, OTHER_R, 2, 1)``)
+is cached as well. The cache reads the sizes its entries report, so the other entry
+should cost the sweep nothing (it used to pay walks of the object graph once another
+entry was held): the script reports the medians of ``OTHER_REPEATS`` runs of each (the
+runs alternate) and their ratio (target: at most 1.10), for the whole sweep (its first
+design, which compiles, included) and for the designs after the first.
 
 Run:  .venv/bin/python benchmarks/phi_sweep.py
 """
@@ -37,6 +46,7 @@ import time
 import numpy as np
 
 import tsfuzzy as tsf
+from tsfuzzy.paper import examples
 
 R, N, M = 3, 2, 1
 A_B = (8.0, 1.4)
@@ -48,11 +58,15 @@ INFEASIBLE_SEED = 4
 INFEASIBLE_PHI = (0.1, 3.0)
 #: Builds of the structure's coefficient map timed (their median is recorded).
 EXTRACT_REPEATS = 5
+#: The other entry of the cache in the sweep timed with and without it: Theorem 2 on
+#: ``random_model(OTHER_SEED, OTHER_R, 2, 1)``; each run timed this many times.
+OTHER_SEED, OTHER_R = 1, 6
+OTHER_REPEATS = 5
 
 
 def three_rule_model() -> tsf.TSModel:
     """The paper's two rules at ``A_B`` and their midpoint."""
-    base = tsf.examples.stabilization_example(*A_B)
+    base = examples.stabilization_example(*A_B)
     return tsf.TSModel(list(base.A) + [0.5 * (base.A[0] + base.A[1])],
                        list(base.B) + [0.5 * (base.B[0] + base.B[1])])
 
@@ -84,7 +98,7 @@ def infeasible_sweep(points: int = POINTS, seed: int = INFEASIBLE_SEED) -> dict:
     """Theorem 2 at ``points`` values of ``phi`` on a random model where every design is
     infeasible: totals after the first design, verdict counts, the extraction of the
     coefficients of the structure."""
-    model = tsf.examples.random_model(seed, R, N, M)
+    model = examples.random_model(seed, R, N, M)
     phis = np.geomspace(*INFEASIBLE_PHI, points)
     tsf.clear_problem_cache()
     designs, start = [], time.perf_counter()
@@ -117,6 +131,55 @@ def infeasible_sweep(points: int = POINTS, seed: int = INFEASIBLE_SEED) -> dict:
             "extract_ms": 1e3 * extract, "extract_over_solve": extract / one_solve,
             "extract_repeats": EXTRACT_REPEATS, "extract_max_ms": 1e3 * max(builds),
             "total_s": elapsed}
+
+
+def _timed_sweep(model: tsf.TSModel, phis: np.ndarray) -> tuple[float, float, int]:
+    """``(whole, rest, compilations)``: the wall time of the designs of Theorem 2 at
+    ``phis`` (s; ``rest``: those after the first) and the cache's misses meanwhile."""
+    misses = tsf.problem_cache_info().misses
+    start = time.perf_counter()
+    first = tsf.design_global(model, alpha=ALPHA, phi=float(phis[0]))
+    after_first = time.perf_counter()
+    for phi in phis[1:]:
+        tsf.design_global(model, alpha=ALPHA, phi=float(phi))
+    end = time.perf_counter()
+    if first.verdict != "infeasible":  # pragma: no cover - the model is chosen so
+        raise RuntimeError(f"expected an infeasible design, got {first.verdict}")
+    return end - start, end - after_first, tsf.problem_cache_info().misses - misses
+
+
+def other_entry(points: int = POINTS, seed: int = INFEASIBLE_SEED,
+                repeats: int = OTHER_REPEATS) -> dict:
+    """The infeasible sweep alone in the cache and after one design at r = ``OTHER_R``:
+    medians of ``repeats`` runs each (alternating), and their ratios."""
+    model = examples.random_model(seed, R, N, M)
+    other = examples.random_model(OTHER_SEED, OTHER_R, N, M)
+    phis = np.geomspace(*INFEASIBLE_PHI, points)
+    runs: dict[str, list] = {"alone": [], "with_other": []}
+    other_ms, entries = [], {}
+    for _ in range(repeats):
+        for name, values in runs.items():
+            tsf.clear_problem_cache()
+            if name == "with_other":
+                t0 = time.perf_counter()
+                tsf.design_global(other, alpha=ALPHA, phi=1.0)
+                other_ms.append(1e3 * (time.perf_counter() - t0))
+            values.append(_timed_sweep(model, phis))
+            entries[name] = tsf.problem_cache_info().size
+    out: dict = {"seed": seed, "r": R, "n": N, "m": M, "points": points,
+                 "repeats": repeats,
+                 "other": {"seed": OTHER_SEED, "r": OTHER_R, "n": N, "m": M,
+                           "design_ms": _median(other_ms)},
+                 "entries": entries}
+    for name, values in runs.items():
+        out[name] = {"sweep_s": _median([v[0] for v in values]),
+                     "rest_s": _median([v[1] for v in values]),
+                     "sweep_max_s": max(v[0] for v in values),
+                     "compilations": max(v[2] for v in values)}
+    out["ratio"] = out["with_other"]["sweep_s"] / out["alone"]["sweep_s"]
+    out["rest_ratio"] = out["with_other"]["rest_s"] / out["alone"]["rest_s"]
+    tsf.clear_problem_cache()
+    return out
 
 
 def _compiled_of_sweep():
@@ -156,6 +219,7 @@ def run(points: int = POINTS) -> dict:
                           "compilations": tsf.problem_cache_info().misses,
                           "elapsed_s": time.perf_counter() - t0}
     out["infeasible"] = infeasible_sweep(points)
+    out["other_entry"] = other_entry(points)
     tsf.clear_problem_cache()
     return out
 
@@ -195,6 +259,15 @@ def report(res: dict) -> None:
         print(f"  coefficients of the structure extracted in {inf['extract_ms']:.1f} ms "
               f"(median of {inf.get('extract_repeats', 1)} builds), "
               f"{inf['extract_over_solve']:.2f} Clarabel solves (target <= 1)")
+    oe = res.get("other_entry")
+    if oe is not None:
+        o, a, w = oe["other"], oe["alone"], oe["with_other"]
+        print(f"the infeasible sweep with another entry cached (Theorem 2 on "
+              f"random_model({o['seed']}, r = {o['r']}, n = {o['n']}, m = {o['m']}), "
+              f"{o['design_ms']:.0f} ms), medians of {oe['repeats']} runs:")
+        print(f"  alone {a['sweep_s']:.3f} s (after the first design {a['rest_s']:.3f} s), "
+              f"with the other entry {w['sweep_s']:.3f} s ({w['rest_s']:.3f} s): ratio "
+              f"{oe['ratio']:.3f} ({oe['rest_ratio']:.3f}) (target <= 1.10)")
 
 
 def main() -> None:

@@ -17,11 +17,56 @@ import numpy as np
 
 from .._coefficients import group_variables
 from ..lmis import VariableSpec
+from .cache import buffer_bytes
 from .formulation import Formulation, congruences, duplication
+
+#: The estimated bytes of a cvxpy problem before it is compiled, per distinct node of
+#: its expressions (:func:`expression_nodes`). An estimate, not a measurement:
+#: :func:`tsfuzzy._solve.cache.nbytes` (a walk of the object graph) gave 1400-1880
+#: bytes per node on 38 problems (Theorem 2 with and without L, the quadratic and the
+#: null-sum designs at r = 2-6, n = 2-4, m = 1-2, and Theorem 3 through cvxpy; cvxpy
+#: 1.9). The nodes, not the sizes of the matrices, set the weight: a Parameter of any
+#: shape is one node of a few hundred bytes, its value a small array.
+TREE_BYTES_PER_NODE = 1650
+#: The estimated bytes once cvxpy has compiled the problem for a solver
+#: (``problem.solve`` or ``get_problem_data`` keep the parametrised cone program, the
+#: solving chain and the inverse data, which hold the reduced problems' expressions),
+#: in all: ``(per distinct node, per node of the expanded trees)`` by solver, fitted to
+#: the walk of the problems above (within 0.88-1.09 of it for Clarabel, 0.86-1.18 for
+#: SCS; one count alone left 0.65-1.3). A solver not listed takes
+#: :data:`COMPILED_BYTES_OTHER` (SCS's, the larger).
+COMPILED_BYTES = {"CLARABEL": (3600, 800), "SCS": (3700, 1400)}
+COMPILED_BYTES_OTHER = COMPILED_BYTES["SCS"]
+
+
+def expression_nodes(problem: cp.Problem) -> tuple[int, int]:
+    """``(distinct, expanded)``: the nodes of ``problem``'s expressions (its objective
+    and constraints, down to variables, parameters and constants), a node shared by
+    several expressions counted once, and counted at each of its uses (the size of the
+    trees written out; computed from the shared graph, in time linear in its nodes).
+    Through cvxpy's public ``args`` only."""
+    expanded: dict[int, int] = {}
+    roots = [problem.objective, *problem.constraints]
+    stack: list[tuple[Any, bool]] = [(node, False) for node in roots]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            expanded[key] = 1 + sum(expanded[id(arg)] for arg in node.args)
+        elif key not in expanded:
+            expanded[key] = 0  # entered; its count is set once its arguments are
+            stack.append((node, True))
+            stack.extend((arg, False) for arg in node.args if id(arg) not in expanded)
+    return len(expanded), sum(expanded[id(node)] for node in roots)
 
 
 class CvxpyProblem:
-    """The cvxpy problem of a formulation, with its parameters, leaves and blocks."""
+    """The cvxpy problem of a formulation, with its parameters, leaves and blocks.
+
+    Its size (:meth:`nbytes`) is an estimate from the nodes of its expressions, counted
+    once when it is built (:data:`TREE_BYTES_PER_NODE`, and :data:`COMPILED_BYTES` once
+    cvxpy has compiled it for a solver).
+    """
 
     def __init__(self, form: Formulation, specs: list[VariableSpec]) -> None:
         self.form = form
@@ -43,6 +88,31 @@ class CvxpyProblem:
         if form.parameters and not problem.is_dpp():  # pragma: no cover - a bug
             raise RuntimeError("internal error: the LMI problem is not DPP")
         self.problem = problem
+        #: the distinct and the expanded nodes of its expressions (:func:`expression_nodes`)
+        self.nodes, self.expanded_nodes = expression_nodes(problem)
+        #: the solver cvxpy last compiled the problem for (None: not compiled yet)
+        self.compiled_for: str | None = None
+        #: the parameters' paths (the formulation's data are counted by its owner)
+        self._own_bytes = buffer_bytes(self.params)
+
+    def nbytes(self) -> int:
+        """The estimated bytes of this problem: :data:`TREE_BYTES_PER_NODE` per node or,
+        once cvxpy has compiled it, :data:`COMPILED_BYTES` of the solver, plus the
+        parameters' paths. An estimate (see those constants), read in constant time."""
+        if self.compiled_for is None:
+            cvx = TREE_BYTES_PER_NODE * self.nodes
+        else:
+            per_node, per_use = COMPILED_BYTES.get(self.compiled_for.upper(),
+                                                   COMPILED_BYTES_OTHER)
+            cvx = per_node * self.nodes + per_use * self.expanded_nodes
+        return cvx + self._own_bytes
+
+    def problem_data(self, solver: str) -> tuple:
+        """``problem.get_problem_data(solver)`` (cvxpy compiles the problem, and keeps
+        the compilation: recorded for :meth:`nbytes`)."""
+        out = self.problem.get_problem_data(solver)
+        self.compiled_for = str(solver)
+        return out
 
     def _parameter(self, name: str, value: Any, path: tuple = ()) -> Any:
         """Parameters shaped like ``value``: an array, a list or a dict of those."""
@@ -110,6 +180,7 @@ class CvxpyProblem:
         answer does not depend on the previous solve of this problem.
         """
         self.set_parameters(values)
+        self.compiled_for = str(solver)  # compiled by the solve (kept if it fails)
         self.problem.solve(solver=solver, warm_start=False, **settings)
         status = str(self.problem.status)
         stats = self.problem.solver_stats

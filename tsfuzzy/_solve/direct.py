@@ -19,6 +19,7 @@ from scipy import sparse
 
 from .._coefficients import Coefficients, group_variables, np_bmat, variable_layout
 from ..lmis import VariableSpec
+from .cache import buffer_bytes
 from .clarabel import run_clarabel
 from .fast_path import clarabel_settings, cvxpy_status
 from .formulation import Formulation
@@ -94,6 +95,14 @@ class Direct:
         self.offsets, self.nx = variable_layout(specs)  # t is x[nx]
         self.nvar = self.nx + 1
         self.entries = block_entries(form, specs)
+        #: the bytes of the layout of the variables (the formulation and the specs are
+        #: counted by their owner; the data of each solve are assembled then, not kept)
+        self._nbytes = buffer_bytes(self.offsets, self.nx, self.nvar, self.entries)
+
+    def nbytes(self) -> int:
+        """The bytes of what this assembly holds of its own (computed when it was
+        built)."""
+        return self._nbytes
 
     def assemble(self, data: dict) -> tuple[Any, np.ndarray, list, Coefficients]:
         """``(A, b, cones, coefficients)`` of the bounded form at ``data``."""

@@ -25,6 +25,7 @@ import cvxpy as cp
 import numpy as np
 from scipy import sparse
 
+from .cache import buffer_bytes
 from .clarabel import STOPPED_EARLY, run_clarabel
 from .cvxpy_path import CvxpyProblem
 
@@ -87,7 +88,7 @@ class FastPath:
     def __init__(self, prob: CvxpyProblem) -> None:
         from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
 
-        data, _, _ = prob.problem.get_problem_data(cp.CLARABEL)
+        data, _, _ = prob.problem_data(cp.CLARABEL)
         pp = data[cp.settings.PARAM_PROB]
         if pp.P is not None or pp.lb_tensor is not None or pp.ub_tensor is not None:
             raise RuntimeError("unexpected problem form")
@@ -123,6 +124,17 @@ class FastPath:
         if (abs(A_fast - data[cp.settings.A]).max() > 1e-12
                 or np.abs(b_fast - data[cp.settings.B]).max() > 1e-12):
             raise RuntimeError("re-parametrised data differ from cvxpy's")
+        #: the bytes of the arrays built here (the cones, the leaves and the slices,
+        #: a few small objects each, are counted by their headers only)
+        self._nbytes = buffer_bytes(self.reduced_mat, self.A_indices, self.A_indptr,
+                                    self.b_rows, self.q, self.P, self._A, self.cones,
+                                    self.param_cols, self.slices, self.psd_sizes)
+
+    def nbytes(self) -> int:
+        """The bytes of the arrays and sparse matrices of this path (computed when it
+        was built; the compiled cvxpy problem it reads is counted by
+        :meth:`CvxpyProblem.nbytes <tsfuzzy._solve.cvxpy_path.CvxpyProblem.nbytes>`)."""
+        return self._nbytes
 
     def data(self, values: dict[int, np.ndarray]) -> tuple[Any, np.ndarray]:
         """``(A, b)`` of Clarabel's ``A x + s = b`` at the parameter ``values``."""

@@ -43,6 +43,7 @@ from .._coefficients import (
     variable_layout,
 )
 from ..lmis import Q_FORMS, X_CORNERS, VariableSpec
+from .cache import buffer_bytes
 from .clarabel import run_clarabel
 from .fast_path import clarabel_settings, cvxpy_status
 from .formulation import Formulation
@@ -260,6 +261,14 @@ class LogDet:
         self.nvar = self.nx + self.nz + n
         self.checked = False
         self._logdet_rows()
+        #: the bytes of the arrays built here (the formulation and the specs are
+        #: counted by their owner; the data of each solve are assembled then, not kept)
+        self._nbytes = buffer_bytes(self.layout, self.offsets, self.tail_A, self.tail_b,
+                                    self.q)
+
+    def nbytes(self) -> int:
+        """The bytes of this assembly's own arrays (computed when it was built)."""
+        return self._nbytes
 
     def _logdet_rows(self) -> None:
         """The constant rows of ``[[H, Z], [Z', diag(Z)]] >= 0`` and the exponential

@@ -6,7 +6,9 @@ log det form, the direct assembly of :mod:`tsfuzzy._solve.logdet`), picks the pa
 of :class:`~tsfuzzy._solve.options.SolveOptions`, and returns a :class:`RawSolution`:
 the decision variables read back, the multipliers of the block constraints, the path
 taken and the reason of any fallback. It never raises: a solver exception becomes a
-``"solver_error"`` solution with the reason in its message.
+``"solver_error"`` solution with the reason in its message. It reports its size in bytes
+(:meth:`Compiled.nbytes`, what the cache of compiled problems reads): the sum of the
+sizes its parts computed when they were built.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import numpy as np
 
 from .._bilinear import BilinearMap, NotBilinear
 from .._coefficients import CoefficientMap, Coefficients
+from .cache import buffer_bytes
 from .cvxpy_path import CvxpyProblem
 from .direct import DIRECT_MIN_ENTRIES, Direct
 from .fast_path import FastPath
@@ -32,6 +35,11 @@ from .options import CLARABEL, SolveOptions
 #: A small compiled problem builds its coefficient map for the Farkas check at this
 #: many requests (a sweep), not for a single design.
 COEF_MAP_AFTER = 3
+#: The estimated bytes of a compiled problem's own objects besides the arrays it counts
+#: (the object and its attribute dict, its locks, its formulation and method objects):
+#: an estimate, from walks of compiled problems without a cvxpy problem
+#: (:func:`tsfuzzy._solve.cache.nbytes`) less their data, specs and assemblies (1-3 kB).
+COMPILED_OVERHEAD = 2000
 
 
 @dataclass
@@ -74,7 +82,14 @@ class RawSolution:
 
 
 class Compiled:
-    """A formulation ready to be solved on any path, re-solvable with new data."""
+    """A formulation ready to be solved on any path, re-solvable with new data.
+
+    Its size in bytes (:meth:`nbytes`) is the sum of the sizes its parts computed when
+    they were built: the formulation's data and the direct assemblies (their arrays),
+    the cvxpy problem (an estimate from the number of nodes of its expressions,
+    :meth:`CvxpyProblem.nbytes <tsfuzzy._solve.cvxpy_path.CvxpyProblem.nbytes>`), the
+    fast path and the coefficient map (their arrays).
+    """
 
     def __init__(self, form: Formulation) -> None:
         self.lock = threading.Lock()
@@ -104,15 +119,31 @@ class Compiled:
         self._coef_requests = 0
         self._coef_map: CoefficientMap | None = None
         self._coef_map_failed = False
-        self._solves = 0
+        self._coef_map_bytes = 0
+        #: the bytes of the data, the specs and the direct assemblies (built above)
+        self._base_bytes = (COMPILED_OVERHEAD
+                            + buffer_bytes(form.data, form.structure, self.specs)
+                            + (self.direct.nbytes() if self.direct is not None else 0)
+                            + (self.logdet.nbytes() if self.logdet is not None else 0))
         if not self.auto_direct and self.logdet is None:
             self._cvxpy = CvxpyProblem(form, self.specs)
 
-    def stamp(self) -> tuple:
-        """What this problem has built so far (its parts built when first needed, and
-        its first solves, where cvxpy compiles): the cache of compiled problems measures
-        an entry again when its stamp changes."""
-        return (id(self._cvxpy), id(self.fast), id(self._coef_map), min(self._solves, 2))
+    def nbytes(self) -> int:
+        """The bytes this problem holds, as its parts reported them when they were
+        built: its data and direct assemblies, the cvxpy problem (an estimate, larger
+        once cvxpy has compiled it), the fast path and the coefficient map.
+
+        A sum of a few stored numbers: the cache of compiled problems reads it at every
+        access instead of walking the object graph. The tests hold it within a factor of
+        that walk (:func:`tsfuzzy._solve.cache.nbytes`).
+        """
+        total = self._base_bytes + self._coef_map_bytes
+        cvx, fast = self._cvxpy, self.fast
+        if cvx is not None:
+            total += cvx.nbytes()
+        if fast is not None:
+            total += fast.nbytes()
+        return total
 
     @property
     def cvxpy(self) -> CvxpyProblem:
@@ -152,9 +183,12 @@ class Compiled:
             if (cmap is None and not self._coef_map_failed and f.parameters
                     and not self.auto_direct and self._coef_requests >= COEF_MAP_AFTER):
                 try:
-                    cmap = self._coef_map = self.coefficient_map()
+                    cmap = self.coefficient_map()
                 except ValueError:
                     self._coef_map_failed = True
+                else:
+                    self._coef_map_bytes = buffer_bytes(cmap)
+                    self._coef_map = cmap
         if cmap is None:
             return None
         served = self._as_built(data)
@@ -225,7 +259,6 @@ class Compiled:
         path, fallback = self.choose_path(options)
         rho = options.early_stop_on(path) if early_stop == "auto" else early_stop
         with self.lock:
-            self._solves += 1
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
