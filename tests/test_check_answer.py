@@ -96,7 +96,7 @@ def test_bad_input_names_the_argument():
         check_answer("cubic", model, d.variables, **kw)
     with pytest.raises(ValueError, match="alpha is required"):
         check_answer("global", model, d.variables, vertices=d.vertices)
-    with pytest.raises(ValueError, match="vertices are required"):
+    with pytest.raises(ValueError, match="vertices is required"):
         check_answer("global", model, d.variables, alpha=ALPHA)
     with pytest.raises(ValueError, match=r"vertices must have shape \(p, 2\)"):
         check_answer("global", model, d.variables, alpha=ALPHA, vertices=np.ones((2, 3)))

@@ -82,3 +82,54 @@ def test_the_checks_run_once_per_model_and_inputs(monkeypatch):
     for _ in range(2):
         tsf.local.check_local_inputs(model, 28.5, 0.83, EX.xbar, EX.zeta)
     assert len(calls) == 1
+
+
+# -- an xbar larger than the model's region (issue 38, item 6) -------------------------------
+
+WELL = examples.double_well().sector  # a sector model on |x_k| <= 1.5
+PENDULUM = examples.inverted_pendulum().sector
+
+
+def test_an_xbar_beyond_the_region_names_xbar_the_coordinate_and_the_bound():
+    with pytest.raises(ValueError, match=r"^xbar\[1\] = 2 exceeds the model's region in "
+                                         r"coordinate 1: .*region\[1, 1\] = 1\.5 .*"
+                                         r"take xbar\[1\] <= 1\.5$"):
+        tsf.design_local(WELL.model, **WITH_L, xbar=[1.5, 2.0], zeta=WELL.zeta)
+    # the pendulum of chapter 10, both coordinates outside: the farthest is named first
+    with pytest.raises(ValueError, match=r"^xbar\[1\] = 6 exceeds .*region\[1, 1\] = 4 .*"
+                                         r"also outside the region: xbar\[0\]"):
+        tsf.design_local(PENDULUM.model, **WITH_L, xbar=1.5 * PENDULUM.xbar,
+                         zeta=PENDULUM.zeta)
+    with pytest.raises(ValueError, match=r"xbar\[0\]"):
+        tsf.local.check_local_inputs(WELL.model, 28.5, None, [1.6, 1.0], WELL.zeta,
+                                     derivative_gain=False)
+
+
+def test_an_xbar_on_the_region_is_accepted():
+    for sec in (WELL, PENDULUM):
+        _, _, _, xbar, _ = tsf.local.check_local_inputs(sec.model, 28.5, 0.83,
+                                                        sec.xbar, sec.zeta)
+        assert np.array_equal(xbar, sec.xbar)
+    # a rounding above the bound is not a box outside the region
+    tsf.local.check_local_inputs(WELL.model, 28.5, 0.83, WELL.xbar * (1 + 1e-15), WELL.zeta)
+
+
+def test_an_asymmetric_region_names_the_bound_the_box_crosses():
+    model = tsf.TSModel(EX.model.A, EX.model.B, membership=EX.model.memberships,
+                        gradient=EX.model.gradients, region=[[-1.0, -3.0], [2.0, 3.0]])
+    with pytest.raises(ValueError, match=r"xbar\[0\] = 1\.5 exceeds .*region\[0, 0\] = -1 "
+                                         r"\(the model is valid on -1 <= x\[0\] <= 2 only\); "
+                                         r"take xbar\[0\] <= 1$"):
+        tsf.local.check_local_inputs(model, 28.5, 0.83, [1.5, 1.0], EX.zeta)
+    off = tsf.TSModel(EX.model.A, EX.model.B, region=[[0.5, -1.0], [2.0, 1.0]])
+    with pytest.raises(ValueError, match=r"xbar\[0\] .*no box \|x\| <= xbar lies inside it"):
+        tsf.local.check_local_inputs(off, 28.5, 0.83, [0.1, 0.1], EX.zeta)
+
+
+def test_the_searches_refuse_the_same_xbar():
+    with pytest.raises(ValueError, match=r"xbar\[1\] = 2 exceeds the model's region"):
+        tsf.search.doa_area_search(WELL.model, [1.5, 2.0], WELL.zeta, alphas=[0.006],
+                                   phis=[28.5], mus=[0.83])
+    with pytest.raises(ValueError, match=r"xbar\[1\] = 2 exceeds the model's region"):
+        tsf.search.largest_decay_rate(WELL.model, "local", alpha=0.006, phi=28.5, mu=0.83,
+                                      xbar=[1.5, 2.0], zeta=WELL.zeta, bracket=(0.0, 1.0))

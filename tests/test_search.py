@@ -5,7 +5,9 @@ may only improve on the grid, and bad arguments raise errors that name them.
 """
 
 import inspect
+import re
 from concurrent.futures import ThreadPoolExecutor
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -164,3 +166,108 @@ def test_largest_phi_rejects_bad_input(kwargs, exc, match):
     args.update(kwargs)
     with pytest.raises(exc, match=match):
         search.largest_phi(FAMILY(0.0, 1.0), **args)
+
+
+# -- brackets wider than asked (issue 38, item 6) --------------------------------------------
+#
+# A fake condition, feasible up to 1, undecided on (1, 1.1], certified infeasible above:
+# a bisection to a tolerance finer than the undecided band ends with a certified bracket
+# wider than asked, and every search says so (``wide``, ``note``) while its status stays
+# "bracketed" (both ends certified).
+
+def _fake_design(x, edge=1.0, band=0.1):
+    verdict = ("feasible" if x <= edge else "undecided" if x <= edge + band
+               else "infeasible")
+    return SimpleNamespace(verdict=verdict, feasible=verdict == "feasible",
+                           infeasibility=SimpleNamespace(kind="exact"), solve_time=0.0,
+                           message="")
+
+
+@pytest.fixture
+def fake_conditions(monkeypatch):
+    """``design_method`` answers the fake condition at the parameter the search moves:
+    ``phi`` (largest_phi), ``gain_bound`` (feasible above 1 / 1.1 in ``1 / k``),
+    ``decay_rate``, or the ``b`` of the family (frontier, best_alpha)."""
+    last = {}
+
+    def design_method(method, model, **kw):
+        if "gain_bound" in kw:
+            return _fake_design(1.0 / kw["gain_bound"])
+        if "decay_rate" in kw:
+            return _fake_design(kw["decay_rate"])
+        return _fake_design(last["b"] if "b" in last else kw["phi"])
+
+    def family(a, b):
+        last["b"] = float(b)
+        return FAMILY(0.0, 1.0)
+
+    monkeypatch.setattr(tsf.designs, "design_method", design_method)
+    monkeypatch.setattr(search, "check_decrease", lambda d, **kw: SimpleNamespace(ok=True))
+    return family, last
+
+
+def test_certified_bisection_says_when_its_bracket_is_wider_than_asked():
+    from tsfuzzy._sweep import certified_bisection
+
+    half = lambda a, b: 0.5 * (a + b)
+    wide = certified_bisection(_fake_design, 0.0, 4.0, split=half,
+                               narrow=lambda a, b: b - a <= 1e-3)
+    assert wide.status == "bracketed" and wide.wide
+    assert wide.hi - wide.lo > 1e-3 and wide.inside >= 1
+    assert wide.inside <= wide.undecided
+    tight = certified_bisection(_fake_design, 0.0, 4.0, split=half,
+                                narrow=lambda a, b: b - a <= 0.5)
+    assert tight.status == "bracketed" and not tight.wide and tight.inside == 0
+    assert tight.hi - tight.lo <= 0.5
+    for res in (certified_bisection(_fake_design, 0.0, 1.05, split=half,
+                                    narrow=lambda a, b: b - a <= 1e-3),  # unbracketed
+                certified_bisection(_fake_design, 0.0, 0.5, split=half,
+                                    narrow=lambda a, b: b - a <= 1e-3)):  # above
+        assert not res.wide and res.inside == 0
+
+
+def test_largest_phi_says_when_undecided_designs_leave_its_bracket_wider(fake_conditions):
+    res = search.largest_phi(FAMILY(0.0, 1.0), "global", alpha=0.04, bracket=(0.5, 4.0),
+                             rtol=1e-2)
+    assert res.status == "bracketed" and res.certified and res.n_undecided >= 1
+    assert res.phi_hi / res.phi_max > 1.01 and res.wide
+    assert "wider than asked" in res.note and "phi_hi / phi_max - 1 = 0.41" in res.note
+    assert "> rtol = 0.01" in res.note
+    assert "undecided design" in res.note and "wide=True" in repr(res)
+    assert res.message == ""  # certified: the note is not a failure
+    found = re.search(r"\[([-\d.e]+), ([-\d.e]+)\] of phi", res.note)
+    assert found and float(found.group(1)) == pytest.approx(res.phi_max, rel=1e-2)
+    assert float(found.group(2)) == pytest.approx(res.phi_hi, rel=1e-2)
+    tight = search.largest_phi(FAMILY(0.0, 1.0), "global", alpha=0.04,
+                               bracket=(0.5, 4.0), rtol=1.0)
+    assert tight.status == "bracketed" and not tight.wide and tight.note == ""
+    assert tight.phi_hi / tight.phi_max <= 2.0
+
+
+def test_specification_searches_say_when_their_bracket_is_wider(fake_conditions):
+    model = FAMILY(0.0, 1.0)
+    rate = search.largest_decay_rate(model, "quadratic", bracket=(0.0, 4.0), rtol=1e-3)
+    assert rate.status == "bracketed" and rate.wide and rate.limit - rate.best > 1e-3
+    assert "of decay_rate" in rate.note and "max(atol, rtol * limit)" in rate.note
+    gain = search.smallest_gain_bound(model, "quadratic", bracket=(0.1, 10.0), rtol=1e-3)
+    assert gain.status == "bracketed" and gain.wide and gain.best / gain.limit > 1.001
+    assert "best / limit - 1 = 0.155 > rtol = 0.001" in gain.note
+    loose = search.largest_decay_rate(model, "quadratic", bracket=(0.0, 4.0), rtol=0.5)
+    assert loose.status == "bracketed" and not loose.wide and loose.note == ""
+
+
+def test_frontier_and_best_alpha_say_when_a_bracket_is_wider(fake_conditions):
+    family, _ = fake_conditions
+    f = tsf.regions.frontier(family, [0.0, 1.0], ["global"], bracket=(0.5, 2.0), tol=1e-3,
+                             certify=False)
+    assert list(f.status["global"]) == ["bracketed", "bracketed"]
+    assert f.wide["global"].all() and (f.n_inside["global"] >= 1).all()
+    assert np.all(f.b_hi["global"] - f.b_lo["global"] > f.tol)
+    assert repr(f).startswith("Frontier(2 values of a")
+    res = search.best_alpha(family, 0.0, "global", alphas=[0.01, 0.1], refine=False,
+                            bracket=(0.5, 2.0), tol=1e-3)
+    assert res.wide and res.n_wide == 2 and "tol = 0.001" in res.note
+    assert "b_hi - b_lo" in res.note and "of b_max at alpha" in res.note
+    tight = tsf.regions.frontier(family, [0.0], ["global"], bracket=(0.5, 2.0), tol=0.5,
+                                 certify=False)
+    assert not tight.wide["global"][0] and tight.n_inside["global"][0] == 0

@@ -250,6 +250,7 @@ def test_the_reported_size_is_within_a_factor_of_the_walk(monkeypatch, design, r
 
 def test_a_problem_not_yet_compiled_by_cvxpy_reports_its_expressions():
     model = examples.random_model(1, 3, 2, 1)
+    _solve.clear_cache()  # whatever other tests of this process left
     _theorem2(model)  # the structure's formulation, read back from the cache
     (solved,) = _solve.cached_problems()
     fresh = Compiled(solved.form)  # built, never solved: cvxpy has compiled nothing

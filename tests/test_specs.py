@@ -216,10 +216,15 @@ def test_gain_bound_bounds_the_gains():
 # -- the searches -----------------------------------------------------------------------
 
 def test_largest_decay_rate_is_bracketed_by_certified_verdicts():
-    res = search.largest_decay_rate(STAB, "quadratic", bracket=(0.0, 4.0), rtol=1e-2)
+    # the best rate is bought with extreme gains, which the search says once
+    with pytest.warns(UserWarning, match="extreme gains") as said:
+        res = search.largest_decay_rate(STAB, "quadratic", bracket=(0.0, 4.0), rtol=1e-2)
+    assert len([w for w in said if "extreme gains" in str(w.message)]) == 1
+    assert res.design.gain_size.extreme
     assert res.status == "bracketed" and res.certified
     assert res.best < res.limit <= res.best * 1.02 + 1e-6
-    assert tsf.design_quadratic(STAB, decay_rate=res.best).feasible
+    with pytest.warns(UserWarning, match="extreme gains"):
+        assert tsf.design_quadratic(STAB, decay_rate=res.best).feasible
     assert tsf.design_quadratic(STAB, decay_rate=res.limit).verdict == "infeasible"
     assert res.solve_time > 0 and res.wall_time >= res.solve_time
 
@@ -262,3 +267,92 @@ def test_null_sum_baseline_takes_the_specifications():
         str(k) for k in ok.block_margins}
     assert max(np.linalg.norm(K, 2) for K in ok.K) <= 100.0
     assert tsf.design_flf_nullsum(STAB, decay_rate=1.2, **kw).verdict != "feasible"
+
+
+# -- declared once: the keywords, a box of initial states, bounds per output, gains -----
+
+def test_the_specification_keywords_are_declared_once():
+    import inspect
+    for design in (tsf.design_quadratic, tsf.design_flf_nullsum, tsf.design_global,
+                   tsf.design_local, tsf.designs.design_condition):
+        params = inspect.signature(design).parameters
+        for name in specs.KEYWORDS:
+            assert params[name].kind is inspect.Parameter.KEYWORD_ONLY, (design, name)
+            assert params[name].default is None
+        doc = inspect.getdoc(design)
+        assert "specification keywords" not in doc  # the placeholder was filled in
+        assert all(text.split("\n")[0] in doc for text in specs.KEYWORDS.values())
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        tsf.design_quadratic(STAB, decay=0.3)
+
+
+def test_a_box_of_initial_states():
+    box = specs.Hull.box([1.0, 2.0, 0.5])
+    assert box.points.shape == (4, 3) and np.all(box.points[:, 0] > 0)
+    # with their mirror images, the points are the 8 corners of the box
+    corners = {tuple(p) for p in np.vstack([box.points, -box.points])}
+    assert corners == {(a, b, c) for a in (1.0, -1.0) for b in (2.0, -2.0)
+                       for c in (0.5, -0.5)}
+    full = specs.Hull.box([0.0, -1.0], [1.0, 2.0])
+    assert {tuple(p) for p in full.points} == {(0.0, -1.0), (0.0, 2.0), (1.0, -1.0),
+                                               (1.0, 2.0)}
+    with pytest.raises(ValueError, match="half-widths"):
+        specs.Hull.box([1.0, 0.0])
+    with pytest.raises(ValueError, match="lo < hi"):
+        specs.Hull.box([0.0, 1.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="shape"):
+        specs.Hull.box([1.0, 1.0], [2.0])
+    # every corner of the box lies in the design's invariant level set
+    d = tsf.design_quadratic(STAB, input_bound=(1e3, specs.Hull.box([0.5, 0.5])))
+    assert d.feasible
+    level = specs.level(d)
+    for x0 in np.vstack([box_pts := specs.Hull.box([0.5, 0.5]).points, -box_pts]):
+        assert x0 @ d.P[0] @ x0 <= level * (1 + 1e-9)
+
+
+def test_output_bounds_per_coordinate_hold_on_the_level_set():
+    y = np.array([20.0, 30.0])
+    d = tsf.design_quadratic(STAB, input_bound=(1e4, specs.Hull.box([0.5, 0.5])),
+                             output_bound=(np.eye(2), y))
+    assert d.feasible and {"output[0]", "output[1]"} <= {str(k) for k in d.block_margins}
+    # max of |x_i| on {x' P x <= level} is sqrt(level (P^-1)_ii): within each bound
+    reach = np.sqrt(specs.level(d) * np.diag(np.linalg.inv(d.P[0])))
+    assert np.all(reach <= y * (1 + 1e-9)), reach
+    # a number is the Euclidean bound: ||x|| <= 20 on its own design's level set
+    e = tsf.design_quadratic(STAB, input_bound=(1e4, specs.Hull.box([0.5, 0.5])),
+                             output_bound=(np.eye(2), 20.0))
+    assert e.feasible and {"output"} <= {str(k) for k in e.block_margins}
+    assert np.sqrt(specs.level(e) * np.linalg.eigvalsh(np.linalg.inv(e.P[0])).max()) \
+        <= 20.0 * (1 + 1e-9)
+    with pytest.raises(ValueError, match="y_max"):
+        specs.parse(STAB, input_bound=(1.0, np.eye(2)), output_bound=(np.eye(2), [1.0]))
+    with pytest.raises(ValueError, match="y_max"):
+        specs.parse(STAB, input_bound=(1.0, np.eye(2)), output_bound=(np.eye(2), [1.0, 0.0]))
+
+
+def test_the_size_of_the_gains_and_its_warning():
+    import dataclasses
+    import warnings
+
+    d = tsf.design_quadratic(STAB, decay_rate=0.3)
+    size = d.gain_size
+    # from the definition, independently
+    K = max(np.linalg.norm(Kj, 2) for Kj in d.K)
+    ratio = max(np.linalg.norm(Bi @ Kj, 2) for Bi in STAB.B for Kj in d.K) / max(
+        1.0, max(np.linalg.norm(Ai, 2) for Ai in STAB.A))
+    assert size.K == pytest.approx(K) and size.ratio == pytest.approx(ratio)
+    assert not size.extreme and "||K_j||" in str(size)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tsf.results.warn_if_extreme_gains(d)  # moderate: silent
+    loud = dataclasses.replace(d, K=d.K * 1e4)
+    assert loud.gain_size.extreme
+    with pytest.warns(UserWarning, match="extreme gains"):
+        tsf.results.warn_if_extreme_gains(loud)
+    # without specifications nothing is said, and a design without gains has none
+    plain = dataclasses.replace(loud, specs=None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tsf.results.warn_if_extreme_gains(plain)
+    bad = tsf.design_quadratic(examples.stabilization_example(10.0, 2.0))
+    assert np.isnan(bad.gain_size.K) and not bad.gain_size.extreme

@@ -177,3 +177,22 @@ def test_derivative_vertices_rejects_strings():
 def test_symmetric_vertex_count_rejects_bad_r(r):
     with pytest.raises(ValueError, match=r"\br\b"):
         tsf.symmetric_vertex_count(r)
+
+
+# -- the box of the analyses inside the model's region (issue 38, item 6) ---------------------
+
+def test_the_analyses_refuse_an_xbar_beyond_the_region():
+    well = examples.double_well().sector  # a sector model on |x_k| <= 1.5, r = 4
+    r, n, m = well.model.r, well.model.n, well.model.m
+    P = np.stack([np.eye(n)] * r)
+    K, L = np.zeros((r, m, n)), np.zeros((r, m, n))
+    match = r"xbar\[0\] = 3 exceeds the model's region in coordinate 0: .*xbar\[0\] <= 1\.5"
+    with pytest.raises(ValueError, match=match):
+        tsf.doa.level_set(well.model, P, [3.0, 1.0], resolution=11)
+    with pytest.raises(ValueError, match=match):
+        tsf.checks.audit(well.model, K, L, P, phi=1.0, xbar=[3.0, 1.0], resolution=11)
+    with pytest.raises(ValueError, match=match):
+        tsf.doa.ray_exit(well.model, P, [1.0, 0.0], xbar=[3.0, 1.0])
+    # on the region, and without a model, the same boxes are fine
+    assert tsf.doa.level_set(well.model, P, well.xbar, resolution=11).inside_box  # x.x <= 1
+    assert tsf.doa.ray_exit(None, np.eye(n), [1.0, 0.0], xbar=[3.0, 1.0]) == 1.0

@@ -129,6 +129,7 @@ from ._coefficients import (
     variable_layout,
 )
 from ._outcomes import FarkasCertificate
+from ._validation import comparable
 from .lmis import BlockLabel, VariableSpec
 
 #: The least-squares move of the multipliers towards the equations (a suggestion, not
@@ -233,15 +234,18 @@ def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *
     loose = [f for f in family_margins
              if f not in method.strict and family_margins[f] > tol]
     if not margin < -margin_tol * scale:
-        need = f"{-margin_tol:g}" + (f" x {scale:.3g} (the largest |x_j|)"
-                                      if scale != 1.0 else "")
+        # the numbers compared, printed so that different ones never print alike
+        margin_s, need = comparable(margin, -margin_tol * scale)
+        if scale != 1.0 and margin_tol != 0:
+            need += f" (-{margin_tol:.3g} x {scale:.3g}, the largest |x_j|)"
         return False, margin, (f"not certified feasible: the largest LMI eigenvalue is "
-                               f"{margin:.3g} (block {worst}){quoted}; "
+                               f"{margin_s} (block {worst}){quoted}; "
                                f"feasibility needs < {need}")
     if loose:
+        *shown, tol_s = comparable(*(family_margins[f] for f in loose), tol)
         return False, margin, ("not certified feasible: " + ", ".join(
-            f"{f} margin {family_margins[f]:.3g}" for f in loose)
-            + f" > tol = {tol:g}" + (f" (solver status {status})" if quoted else ""))
+            f"{f} margin {v}" for f, v in zip(loose, shown, strict=True))
+            + f" > tol = {tol_s}" + (f" (solver status {status})" if quoted else ""))
     return True, margin, ""
 
 
@@ -522,8 +526,9 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
             mults[k] = Z
     numbers["min_eig"] = min_eig
     if not proven:
+        eig_s, delta_s = comparable(min_eig, delta)
         return False, numbers, (f"a multiplier is not proven positive definite (smallest "
-                                f"eigenvalue {min_eig:.2g}, needed above {delta:.2g} "
+                                f"eigenvalue {eig_s}, needed above {delta_s} "
                                 f"plus rounding)")
     if bool(coef.habs0.any()):
         c, cb = _constant(coef, zp)
@@ -668,9 +673,10 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
                                  dependencies=numbers.get("dependencies", 0),
                                  multipliers=mults)
     if np.isfinite(eps):
-        why = (f"{why}; the bounded certificate proves only eps = {eps:.2g}"
+        eps_s, tol_s = comparable(eps, margin_tol)
+        why = (f"{why}; the bounded certificate proves only eps = {eps_s}"
                + ("" if homogeneous else " (in the box: the blocks have constant terms)")
-               + f", not below {margin_tol:g}")
+               + f", not below {tol_s}")
     return FarkasCertificate(certified=False, message=why, blocks=nb, **numbers)
 
 

@@ -35,6 +35,10 @@ class Bisection:
     at ``lo`` (None for ``"below"``); ``n`` counts the designs, ``undecided`` those that
     neither certificate decided; ``kind_hi`` the kind of the Farkas certificate at ``hi``
     (``"exact"`` or ``"bounded"``; ``""`` where ``hi`` is not certified infeasible).
+    ``wide`` is True when a ``"bracketed"`` search ends with its certified bracket
+    ``(lo, hi)`` wider than ``narrow`` asks: the undecided designs that the search
+    narrowed to lie inside it and are never taken as its end; ``inside`` counts those
+    (the undecided designs strictly between ``lo`` and ``hi``).
     """
 
     status: str
@@ -45,6 +49,8 @@ class Bisection:
     undecided: int
     verdict_low: str
     kind_hi: str = ""
+    wide: bool = False
+    inside: int = 0
 
 
 def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
@@ -55,15 +61,19 @@ def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
     The lower end moves to every certified feasible point; the search interval shrinks
     to every other point, but only a certified infeasible one becomes the bracket's upper
     end, so an undecided design is never taken for infeasible. ``split(lo, hi)`` is the
-    next point, ``narrow(lo, hi)`` ends the search.
+    next point, ``narrow(lo, hi)`` ends the search; ``narrow`` of the final certified
+    bracket says whether it is as narrow as asked (``Bisection.wide``).
     """
     n = undecided = 0
+    undecided_at: list[float] = []
 
     def run(value: float) -> Any:
         nonlocal n, undecided
         n += 1
         d = design(value)
-        undecided += d.verdict == UNDECIDED
+        if d.verdict == UNDECIDED:
+            undecided += 1
+            undecided_at.append(value)
         return d
 
     def kind(d: Any) -> str:
@@ -89,5 +99,8 @@ def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
             hi = mid
             if d_mid.verdict == INFEASIBLE:
                 cert_hi, kind_hi = mid, kind(d_mid)
-    status = "bracketed" if math.isfinite(cert_hi) else "unbracketed"
-    return Bisection(status, lo, cert_hi, d_lo, n, undecided, FEASIBLE, kind_hi)
+    if not math.isfinite(cert_hi):
+        return Bisection("unbracketed", lo, cert_hi, d_lo, n, undecided, FEASIBLE, kind_hi)
+    inside = sum(lo < v < cert_hi for v in undecided_at)
+    return Bisection("bracketed", lo, cert_hi, d_lo, n, undecided, FEASIBLE, kind_hi,
+                     wide=not narrow(lo, cert_hi), inside=inside)

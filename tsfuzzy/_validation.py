@@ -141,14 +141,60 @@ def unit_interval(name: str, value: Any, r: int) -> np.ndarray:
     return arr
 
 
-def box(value: Any, n: int, name: str = "xbar") -> np.ndarray:
-    """The half-widths ``xbar`` of a state box: shape ``(n,)``, every entry > 0."""
+def comparable(*values: float, digits: int = 3) -> tuple[str, ...]:
+    """``values`` printed so that two different numbers never print alike.
+
+    Each value is printed with the same number of significant digits, the fewest (at
+    least ``digits``) at which every pair of different finite values differs in print,
+    up to the shortest round trip of a float (17 digits). A zero prints ``0``, never
+    ``-0``. Messages that compare two numbers ("margin ... > tol = ...") print them
+    with this, so that ``1.00000012e-07 > 1e-07`` does not read ``1e-07 > 1e-07``.
+    """
+    vals = [float(v) + 0.0 for v in values]  # + 0.0: -0.0 prints as 0
+    pairs = [(i, j) for i in range(len(vals)) for j in range(i + 1, len(vals))
+             if vals[i] != vals[j] and np.isfinite(vals[i]) and np.isfinite(vals[j])]
+    for p in range(max(1, digits), 18):
+        out = tuple(f"{v:.{p}g}" for v in vals)
+        if all(out[i] != out[j] for i, j in pairs):
+            return out
+    return tuple(repr(v) for v in vals)
+
+
+def box(value: Any, n: int, name: str = "xbar", region: Any = None) -> np.ndarray:
+    """The half-widths ``xbar`` of a state box: shape ``(n,)``, every entry > 0.
+
+    With ``region`` (a model's ``(2, n)`` rows ``lo`` and ``hi``, or None) the box
+    ``|x_k| <= xbar_k`` must also lie inside it, ``lo_k <= -xbar_k`` and
+    ``xbar_k <= hi_k``: outside its region a model is not valid (its memberships may
+    be negative there), so a larger box is refused here, naming the coordinate and
+    the region's bound, rather than deep inside a design or a level set.
+    """
     arr = real_array(name, value)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},) (one half-width per state), got "
                          f"shape {arr.shape}")
     if np.any(arr <= 0):
         raise ValueError(f"{name} must be > 0 in every coordinate, got {arr}")
+    if region is not None:
+        reg = np.asarray(region, dtype=float)
+        reach = np.minimum(-reg[0], reg[1])  # the largest half-width inside, per coordinate
+        # a relative slack of a few roundings: an xbar computed from the region's bounds
+        over = arr > reach + 1e-12 * np.maximum(1.0, np.abs(reach))
+        if np.any(over):
+            k = int(np.argmax(arr - reach))  # the coordinate farthest outside
+            side = 1 if reg[1, k] <= -reg[0, k] else 0  # the bound the box crosses
+            x_s, b_s = comparable(arr[k], reach[k])
+            lo_s, hi_s = comparable(reg[0, k], reg[1, k])
+            others = [f"{name}[{j}]" for j in np.flatnonzero(over) if j != k]
+            fix = (f"take {name}[{k}] <= {b_s}" if reach[k] > 0 else
+                   "no box |x| <= xbar lies inside it (the region does not hold the origin "
+                   "in its interior)")
+            raise ValueError(
+                f"{name}[{k}] = {x_s} exceeds the model's region in coordinate {k}: the box "
+                f"|x[{k}]| <= {x_s} reaches past the region's bound region[{side}, {k}] = "
+                f"{lo_s if side == 0 else hi_s} (the model is valid on {lo_s} <= x[{k}] <= "
+                f"{hi_s} only); {fix}"
+                + (f" (also outside the region: {', '.join(others)})" if others else ""))
     return arr
 
 
@@ -211,7 +257,7 @@ def local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
         mu = unit_interval("mu", mu, r)
     elif mu is not None:
         mu = unit_interval("mu", mu, r)
-    return (model, phi, mu, box(xbar, n),
+    return (model, phi, mu, box(xbar, n, region=getattr(model, "region", None)),
             gradient_vertices(zeta, r, n))
 
 

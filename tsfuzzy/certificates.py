@@ -131,7 +131,7 @@ def _answer_variables(spec: _methods.Method, variables: Any, r: int, n: int,
 def check_answer(method: str, model: TSModel, variables: dict | None = None,
                  multipliers: Sequence[ArrayLike] | None = None, *,
                  alpha: float | None = None, vertices: ArrayLike | None = None,
-                 phi: ArrayLike | None = None,
+                 phi: ArrayLike | None = None, inputs: dict | None = None,
                  margin_tol: float = MARGIN_TOL) -> AnswerCheck:
     """Certify another solver's answer to a global condition, both ways.
 
@@ -149,7 +149,9 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
 
     Parameters
     ----------
-    method : {"quadratic", "nullsum", "global", "global-noL"}
+    method : str
+        A condition of the bounded form: "quadratic", "nullsum", "global", "global-noL", or
+        one added by :func:`tsfuzzy.methods.register`.
     model : TSModel
         ``r`` rules, ``n`` states, ``m`` inputs.
     variables : dict, optional
@@ -165,6 +167,9 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
         Required for ``"global"`` and ``"global-noL"``.
     phi : (r,) array_like, optional
         Required for ``"nullsum"``.
+    inputs : dict, optional
+        The other inputs of a registered method (``Method.inputs``), as its blocks read
+        them.
     margin_tol : float, optional
         The acceptance margin (> 0), as in the designs.
 
@@ -192,26 +197,32 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
     >>> c.verdict, bool(abs(c.margin - d.margin) < 1e-12)
     ('feasible', True)
     """
-    spec = _methods.get(method, _methods.REGION_METHODS)
+    spec = _methods.get(method)
+    if spec.objective != "bounded":
+        raise ValueError(f"check_answer certifies conditions of the bounded form; "
+                         f"{spec.name!r} is solved in the {spec.objective} form")
     model = check_model(model)
     r, n, m = model.r, model.n, model.m
     margin_tol = _validation.positive_scalar("margin_tol", margin_tol)
-    if spec.name != "quadratic":
-        if alpha is None:
-            raise ValueError(f"alpha is required for {spec.name!r}")
+    if inputs is not None and not isinstance(inputs, dict):
+        raise TypeError(f"inputs must be a dict of the method's inputs, got "
+                        f"{type(inputs).__name__}")
+    given = {"alpha": alpha, "vertices": vertices, "phi": phi, **(inputs or {})}
+    for name in spec.inputs:  # what the method's blocks read (Method.inputs)
+        if given.get(name) is None:
+            raise ValueError(f"{name} is required for {spec.name!r}")
+    if spec.uses_alpha:
         alpha = _validation.positive_scalar("alpha", alpha)
-    if spec.name in ("global", "global-noL"):
-        if vertices is None:
-            raise ValueError(f"vertices are required for {spec.name!r}")
+    if vertices is not None:
         vertices = _validation.real_array("vertices", vertices, ndim=2)
         if vertices.shape[1] != r:
             raise ValueError(f"vertices must have shape (p, {r}), got {vertices.shape}")
-    if spec.name == "nullsum":
-        if phi is None:
-            raise ValueError("phi is required for 'nullsum'")
+    if phi is not None:
         phi = _validation.bound_vector("phi", phi, r, nonnegative=True)
-    data = _methods.model_data(model, alpha if spec.name != "quadratic" else None)
-    data.update(vertices=vertices, phi=phi)
+    data = _methods.model_data(model, alpha if spec.uses_alpha else None)
+    data.update({k: v for k, v in (("vertices", vertices), ("phi", phi)) if v is not None},
+                **(inputs or {}))
+    data = spec.derive(data)
     coef = _coefficients.Coefficients.of_method(spec, data, r, n, m)
     nb = len(coef.sizes)
     if multipliers is not None:
@@ -383,14 +394,9 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
     if not (np.isfinite(tol) and tol >= 0):
         raise ValueError(f"tol must be a finite number >= 0, got {float(tol)!r}")
     tol = float(tol)
-    options = _solve.SolveOptions.parse(None, solver_options)
-    if options.path not in ("auto", "direct"):
-        raise ValueError(f"solver_options 'path' must be 'auto' or 'direct' for "
-                         f"certify_lmis (the blocks are assembled with numpy), got "
-                         f"{options.path!r}")
     system = lmi_system(lmis, strict, labels)
-    out = _solve.certify_coefficients(system.coefficients, options, margin_tol=margin_tol,
-                                      tol=tol)
+    out = _solve.pose(system.coefficients, solver_options=solver_options,
+                      margin_tol=margin_tol, tol=tol)
     x = out.values.get("x")
     return LMIVerdict(
         verdict=out.verdict, margin=out.margin,

@@ -207,7 +207,8 @@ def audit(model: TSModel, K: Any, L: Any = None, P: Any = None, phi: ArrayLike =
     mu : float or (r,) array_like, optional
         The bounds on ``|1 - grad h_v B(h) L_v x|``; None skips that check.
     xbar : (2,) array_like
-        The box.
+        The box; inside the model's ``region`` when it has one (a ``ValueError`` names
+        the coordinate that leaves it).
     n_points : int, optional
     seed : int, optional
     resolution : int, optional
@@ -247,7 +248,7 @@ def audit(model: TSModel, K: Any, L: Any = None, P: Any = None, phi: ArrayLike =
         mu = _validation.unit_interval("mu", mu, r)
     if xbar is None:
         raise ValueError("xbar is required (the state box)")
-    xbar = _validation.box(xbar, model.n)
+    xbar = _validation.box(xbar, model.n, region=model.region)
     n_points = _validation.integer("n_points", n_points, minimum=1)
     ls = level_set(model, P, xbar, resolution)
     pts = _audit_points(ls, xbar, n_points, seed, ball)

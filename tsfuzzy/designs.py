@@ -67,13 +67,13 @@ from numpy.typing import ArrayLike
 from . import _solve, _validation
 from . import methods as _methods
 from . import specs as _specs
-from .lmis import vertex_products
 from .models import TSModel, check_model
 from .polytope import box_vertices, derivative_vertices
-from .results import MARGIN_TOL, Design
+from .results import MARGIN_TOL, Design, warn_if_extreme_gains
 
 __all__ = [
     "clear_problem_cache",
+    "design_condition",
     "design_flf_nullsum",
     "design_global",
     "design_method",
@@ -121,9 +121,10 @@ def problem_cache_info() -> tuple:
     -------
     CacheInfo
         A named tuple ``(hits, misses, size, maxsize, nbytes, maxbytes, evictions)``:
-        ``nbytes`` the bytes the cached problems hold (every object they reach, arrays'
-        buffers included, each counted once; measured when a problem is stored and
-        again when it has built more), ``maxbytes`` the budget (None: no bound) and
+        ``nbytes`` the bytes the cached problems hold, as each reports them (the arrays
+        and sparse matrices of every part, counted when the part is built; a cvxpy
+        problem by an estimate from its expression nodes), ``maxbytes`` the budget
+        (None: no bound) and
         ``evictions`` the problems dropped to keep within the bounds.
 
     Examples
@@ -183,28 +184,13 @@ def set_problem_cache_limits(*, maxsize: int | None = None,
     _solve.set_cache_limits(maxsize, maxbytes)
 
 
-def _pose_and_solve(name: str, model: TSModel, data: dict, parameters: tuple[str, ...],
-           structure: tuple, solver: Any, solver_options: Any, margin_tol: float,
-           start: float, alpha: float | None, vertices: np.ndarray | None,
-           pattern_only: tuple[str, ...] = (),
-           specs: _specs.Specs | None = None) -> Design:
-    """Pose a global condition in the bounded form, solve, certify, wrap in a Design.
-
-    With ``specs`` the condition is the method with the specification's variables and
-    blocks (:func:`tsfuzzy.specs.with_specs`), the specification's numbers parameters.
-    """
-    opts = _solve.SolveOptions.parse(solver, solver_options)
-    method = _specs.with_specs(_methods.get(name), specs)
-    if specs is not None:
-        extra = specs.data()
-        data = {**data, **extra}
-        parameters = tuple(parameters) + tuple(extra)
-        structure = tuple(structure) + specs.structure()
-    form = _solve.Formulation(method, model.r, model.n, model.m, data,
-                              parameters, structure, svec=opts.solver == _solve.CLARABEL,
-                              pattern_only=pattern_only)
-    out = _solve.solve_and_certify(form, opts, margin_tol=margin_tol)
-    return Design(method=name, feasible=out.feasible, K=out.K, L=out.L, P=out.P,
+def _design(method: _methods.Method, model: TSModel, data: dict, *, specs: Any,
+            solver: Any, solver_options: Any, margin_tol: float, start: float,
+            alpha: float | None, vertices: np.ndarray | None) -> Design:
+    """Pose ``method`` through the one path of every design and wrap it in a Design."""
+    out = _solve.pose(method, (model.r, model.n, model.m), data, specs=specs,
+                      solver=solver, solver_options=solver_options, margin_tol=margin_tol)
+    design = Design(method=method.name, feasible=out.feasible, K=out.K, L=out.L, P=out.P,
                   margin=out.margin, status=out.status, solve_time=out.solve_time,
                   wall_time=time.perf_counter() - start, objective=out.objective,
                   variables=out.values, block_margins=out.block_margins,
@@ -212,38 +198,101 @@ def _pose_and_solve(name: str, model: TSModel, data: dict, parameters: tuple[str
                   verdict=out.verdict, infeasibility=out.infeasibility,
                   options=out.options, path=out.path, fallback=out.fallback,
                   specs=specs)
+    warn_if_extreme_gains(design, stacklevel=4)
+    return design
 
 
-_SPEC_DOC = """decay_rate : float, optional
-        ``beta >= 0``: ``Vdot <= -2 beta V`` along the TS closed loop, so
-        ``||x(t)|| <= sqrt(p_max / p_min) exp(-beta t) ||x(0)||`` (``p_max``, ``p_min``
-        the extreme eigenvalues over the ``P_k``). On the plant it holds while the
-        state stays in the model's region (and, for the fuzzy Lyapunov designs, while
-        ``hdot`` stays in the assumed bounds).
-    input_bound : (u_max, X0), optional
-        ``||u(t)|| <= u_max`` for every ``t >= 0`` from every initial state of the set
-        ``X0``: an ``(n, n)`` positive definite matrix (the ellipsoid
-        ``x' X0^{-1} x <= 1``) or a :class:`tsfuzzy.specs.Hull` of states. The bound is
-        proved on the invariant level set ``Omega = {V <= 1/s}`` that holds the set
-        (``tsfuzzy.specs.level``); for the fuzzy Lyapunov designs on the union of the
-        ellipses ``x' P_k x <= 1/s`` for initial states in their intersection (see
-        :mod:`tsfuzzy.specs`). The same conditions of validity as ``decay_rate``.
-    output_bound : (C, y_max) or (C, y_max, X0), optional
-        ``||C x(t)|| <= y_max`` on the same level set (``C`` of shape ``(q, n)``); with
-        ``C`` selecting the premise variables it keeps ``Omega`` inside the model's
-        region. Without ``X0`` the initial set of ``input_bound`` is used.
-    gain_bound : float or (k_K, k_L), optional
-        Spectral-norm bounds ``||K_j|| <= k_K`` (and ``||L_k|| <= k_L`` for the law with
-        ``L``; one number bounds both), through ``||K_j|| <= ||M_j|| ||X^{-1}||``
-        (quadratic) or ``||S_j|| ||R^{-1}||`` (fuzzy Lyapunov): sufficient, not exact.
-        Every specification is posed as LMI blocks of the same family as the stability
-        blocks and certified with them; an impossible one gives an ``"infeasible"``
-        or ``"undecided"`` verdict, never an exception."""
+@_specs.spec_keywords
+def design_condition(condition: str | _methods.Method, model: TSModel, *,
+                     alpha: float | None = None, inputs: dict | None = None,
+                     solver: str | None = None, solver_options: dict | None = None,
+                     margin_tol: float = MARGIN_TOL, **specifications: Any) -> Design:
+    """Design with any global condition of the registry, the book's or your own.
 
+    The condition (a :class:`tsfuzzy.methods.Method`, or the name of one in
+    :data:`tsfuzzy.methods.METHODS`, e.g. one added by :func:`tsfuzzy.methods.register`)
+    is posed on the model in the bounded form, solved and certified both ways as every
+    design of the book: ``"feasible"`` when its blocks re-evaluated with numpy at the
+    solver's numbers pass the acceptance rule, ``"infeasible"`` when the solver's
+    multipliers pass the Farkas check, ``"undecided"`` otherwise.
 
-def _with_spec_doc(func):  # the shared paragraph of the specification keywords
-    func.__doc__ = func.__doc__.replace("    specification keywords\n", "    " + _SPEC_DOC + "\n")
-    return func
+    Parameters
+    ----------
+    condition : str or Method
+        A condition solved in the bounded form (Theorem 3's log det form is
+        :func:`tsfuzzy.design_local`).
+    model : TSModel
+        Any ``r``, ``n``, ``m``.
+    alpha : float, optional
+        Theorem 1's scalar, required if the condition uses it (``Method.uses_alpha``).
+    inputs : dict, optional
+        Every other entry of ``Method.inputs`` (e.g. ``"vertices"`` (p, r), ``"phi"``
+        (r,)), as the blocks read them.
+    solver : str, optional
+        As in :func:`design_global`.
+    solver_options : dict or SolveOptions, optional
+        As in :func:`design_global`.
+    margin_tol : float, optional
+        As in :func:`design_global`.
+    specification keywords
+
+    Returns
+    -------
+    Design
+        ``method`` is the condition's name; ``vertices`` the input ``"vertices"`` if
+        given.
+
+    Raises
+    ------
+    ValueError
+        An unknown name, a condition in the log det form, a missing input.
+    TypeError
+        If ``condition`` is neither a name nor a Method, or ``inputs`` not a dict.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.stabilization_example(8.0, 1.4)
+    >>> box = tsf.derivative_vertices([-1.0, -1.0], [1.0, 1.0])
+    >>> d = tsf.designs.design_condition("global", model, alpha=0.04, inputs={"vertices": box})
+    >>> d.method, d.verdict
+    ('global', 'feasible')
+    >>> tsf.designs.design_condition("global", model, alpha=0.04)
+    Traceback (most recent call last):
+        ...
+    ValueError: the method 'global' needs ['vertices']
+    """
+    start = time.perf_counter()
+    if isinstance(condition, str):
+        method = _methods.get(condition)
+    elif isinstance(condition, _methods.Method):
+        method = condition
+    else:
+        raise TypeError(f"condition must be a method name or a tsfuzzy.methods.Method, got "
+                        f"{type(condition).__name__}")
+    if method.objective != "bounded":
+        raise ValueError(f"{method.name!r} is solved in the {method.objective} form: use "
+                         f"tsfuzzy.design_local")
+    model = check_model(model)
+    _validation.positive_scalar("margin_tol", margin_tol)
+    if method.uses_alpha:
+        if alpha is None:
+            raise ValueError(f"alpha is required for the method {method.name!r}")
+        alpha = _validation.positive_scalar("alpha", alpha)
+    else:
+        alpha = None
+    if inputs is None:
+        inputs = {}
+    if not isinstance(inputs, dict):
+        raise TypeError(f"inputs must be a dict of the method's inputs, got "
+                        f"{type(inputs).__name__}")
+    specs = _specs.parse(model, derivative_gain=method.derivative_gain, **specifications)
+    data = {**_methods.model_data(model, alpha), **inputs}
+    vertices = inputs.get("vertices")
+    return _design(method, model, data, specs=specs, solver=solver,
+                   solver_options=solver_options, margin_tol=margin_tol, start=start,
+                   alpha=alpha, vertices=None if vertices is None else np.asarray(vertices))
 
 
 def _common(model: Any, alpha: Any, margin_tol: Any) -> tuple[TSModel, float]:
@@ -253,12 +302,10 @@ def _common(model: Any, alpha: Any, margin_tol: Any) -> tuple[TSModel, float]:
     return model, alpha
 
 
-@_with_spec_doc
+@_specs.spec_keywords
 def design_quadratic(model: TSModel, *, solver: str | None = None,
                      solver_options: dict | None = None,
-                     margin_tol: float = MARGIN_TOL, decay_rate: float | None = None,
-                     input_bound: tuple | None = None, output_bound: tuple | None = None,
-                     gain_bound: Any = None) -> Design:
+                     margin_tol: float = MARGIN_TOL, **specifications: Any) -> Design:
     """PDC design with a common quadratic Lyapunov function.
 
     Finds ``X = P^{-1} > 0`` and ``M_j = K_j X`` with ``N_ii < 0`` and
@@ -302,19 +349,16 @@ def design_quadratic(model: TSModel, *, solver: str | None = None,
     start = time.perf_counter()
     model = check_model(model)
     _validation.positive_scalar("margin_tol", margin_tol)
-    specs = _specs.parse(model, decay_rate=decay_rate, input_bound=input_bound,
-                         output_bound=output_bound, gain_bound=gain_bound)
-    return _pose_and_solve("quadratic", model, _methods.model_data(model, None), ("A", "B"), (),
-                  solver, solver_options, margin_tol, start, None, None, specs=specs)
+    specs = _specs.parse(model, **specifications)
+    return _design(_methods.get("quadratic"), model, _methods.model_data(model, None),
+                   specs=specs, solver=solver, solver_options=solver_options,
+                   margin_tol=margin_tol, start=start, alpha=None, vertices=None)
 
 
-@_with_spec_doc
+@_specs.spec_keywords
 def design_flf_nullsum(model: TSModel, *, alpha: float, phi: ArrayLike,
                        solver: str | None = None, solver_options: dict | None = None,
-                       margin_tol: float = MARGIN_TOL, decay_rate: float | None = None,
-                       input_bound: tuple | None = None,
-                       output_bound: tuple | None = None,
-                       gain_bound: Any = None) -> Design:
+                       margin_tol: float = MARGIN_TOL, **specifications: Any) -> Design:
     """Fuzzy-Lyapunov PDC with the null-sum bound of Mozelli et al. (2009).
 
     The slack variables and scalar ``alpha`` are those of the paper's Theorem 1 with
@@ -361,22 +405,19 @@ def design_flf_nullsum(model: TSModel, *, alpha: float, phi: ArrayLike,
     start = time.perf_counter()
     model, alpha = _common(model, alpha, margin_tol)
     phi = _validation.bound_vector("phi", phi, model.r, nonnegative=True)
-    specs = _specs.parse(model, decay_rate=decay_rate, input_bound=input_bound,
-                         output_bound=output_bound, gain_bound=gain_bound)
+    specs = _specs.parse(model, **specifications)
     data = dict(_methods.model_data(model, alpha), phi=phi)
-    return _pose_and_solve("nullsum", model, data, ("A", "B", "aA", "aB", "alpha", "phi"), (),
-                  solver, solver_options, margin_tol, start, alpha,
-                  derivative_vertices(-phi, phi), specs=specs)
+    return _design(_methods.get("nullsum"), model, data, specs=specs, solver=solver,
+                   solver_options=solver_options, margin_tol=margin_tol, start=start,
+                   alpha=alpha, vertices=derivative_vertices(-phi, phi))
 
 
-@_with_spec_doc
+@_specs.spec_keywords
 def design_global(model: TSModel, *, alpha: float, phi: ArrayLike | None = None,
                   lower: ArrayLike | None = None, upper: ArrayLike | None = None,
                   derivative_gain: bool = True, derivative_set: str = "polytope",
                   solver: str | None = None, solver_options: dict | None = None,
-                  margin_tol: float = MARGIN_TOL, decay_rate: float | None = None,
-                  input_bound: tuple | None = None, output_bound: tuple | None = None,
-                  gain_bound: Any = None) -> Design:
+                  margin_tol: float = MARGIN_TOL, **specifications: Any) -> Design:
     """The paper's Theorem 2: the new PDC law ``u = [K(h) + L(hdot)] x``.
 
     Poses ``T_i > 0``, ``M_{i,i,l} < 0`` and ``M_{i,j,l} + M_{j,i,l} < 0`` (``i < j``) at
@@ -492,18 +533,11 @@ def design_global(model: TSModel, *, alpha: float, phi: ArrayLike | None = None,
     vertices = derivative_vertices(lo, up)  # also checks that D_p is not empty
     if derivative_set == "box":
         vertices = box_vertices(lo, up)
-    specs = _specs.parse(model, decay_rate=decay_rate, input_bound=input_bound,
-                         output_bound=output_bound, gain_bound=gain_bound,
-                         derivative_gain=derivative_gain)
-    data = _methods.model_data(model, alpha)
-    # the vertex values are parameters too: only their zero pattern is structure, so a
-    # sweep over phi (or lower/upper) re-solves one compiled problem
-    data.update(vertices=vertices, weights=vertex_products(data["B"], data["aB"], vertices))
-    return _pose_and_solve("global" if derivative_gain else "global-noL", model, data,
-                  ("A", "B", "aA", "aB", "alpha", "weights"),
-                  (vertices.shape, (vertices != 0).tobytes()),
-                  solver, solver_options, margin_tol, start, alpha, vertices,
-                  pattern_only=("vertices",), specs=specs)
+    specs = _specs.parse(model, derivative_gain=derivative_gain, **specifications)
+    data = dict(_methods.model_data(model, alpha), vertices=vertices)
+    return _design(_methods.get("global" if derivative_gain else "global-noL"), model, data,
+                   specs=specs, solver=solver, solver_options=solver_options,
+                   margin_tol=margin_tol, start=start, alpha=alpha, vertices=vertices)
 
 
 def design_method(method: str, model: TSModel, *, alpha: float | None = None,
@@ -551,7 +585,7 @@ def design_method(method: str, model: TSModel, *, alpha: float | None = None,
     True
     """
     spec = _methods.get(method, _methods.REGION_METHODS)
-    unknown = set(specs) - {"decay_rate", "input_bound", "output_bound", "gain_bound"}
+    unknown = set(specs) - set(_specs.KEYWORDS)
     if unknown:
         raise TypeError(f"design_method got unexpected keyword(s) {sorted(unknown)}")
     kw = {"solver": solver, "solver_options": solver_options, "margin_tol": margin_tol,

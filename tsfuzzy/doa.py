@@ -202,7 +202,8 @@ def level_set(model: TSModel, P: Any, xbar: ArrayLike, resolution: int = 401) ->
     Raises
     ------
     ValueError
-        If ``n != 2``, ``xbar`` is not > 0, ``P`` has the wrong shape or is not
+        If ``n != 2``, ``xbar`` is not > 0 or leaves the model's ``region`` (naming the
+        coordinate and the region's bound), ``P`` has the wrong shape or is not
         symmetric, or ``resolution`` is not an odd integer >= 11.
 
     Examples
@@ -224,7 +225,7 @@ def level_set(model: TSModel, P: Any, xbar: ArrayLike, resolution: int = 401) ->
         raise ValueError(f"level_set works for n = 2 states only, this model has n = "
                          f"{model.n}")
     P = _validation.lyapunov_matrices(model, P)
-    xbar = _validation.box(xbar, 2)
+    xbar = _validation.box(xbar, 2, region=model.region)
     res = _resolution(resolution)
     x1 = np.linspace(-xbar[0], xbar[0], res)
     x2 = np.linspace(-xbar[1], xbar[1], res)
@@ -389,9 +390,9 @@ def ray_exit(model: TSModel | None, P: Any, directions: ArrayLike, level: float 
         ``refine`` is not a boolean.
     ValueError
         If ``model`` is None for a fuzzy ``P``, a shape is wrong, ``P`` is not symmetric,
-        a direction is zero, ``level``, ``xtol`` or ``xbar`` is not > 0, ``samples`` is
-        not a positive integer, or, for a fuzzy ``P`` without ``xbar``, some ``P_i`` is
-        not positive definite.
+        a direction is zero, ``level``, ``xtol`` or ``xbar`` is not > 0, ``xbar`` leaves
+        the ``region`` of ``model``, ``samples`` is not a positive integer, or, for a
+        fuzzy ``P`` without ``xbar``, some ``P_i`` is not positive definite.
 
     Examples
     --------
@@ -451,7 +452,8 @@ def ray_exit(model: TSModel | None, P: Any, directions: ArrayLike, level: float 
     xtol = _validation.positive_scalar("xtol", xtol)
     reach = None
     if xbar is not None:
-        reach = 1.0 / np.max(np.abs(D) / _validation.box(xbar, n), axis=1)
+        box = _validation.box(xbar, n, region=None if model is None else model.region)
+        reach = 1.0 / np.max(np.abs(D) / box, axis=1)
     if not fuzzy:
         q = np.einsum("ki,ij,kj->k", D, P, D)
         with np.errstate(divide="ignore"):

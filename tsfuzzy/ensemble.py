@@ -14,7 +14,9 @@ array of initial states at once:
   Along the way it records, per trajectory, the transient figures (settling time, peak
   ``|x| / |x0|``, peak ``|u|``, the integral of ``|u|^2``, this last one integrated as an
   extra state by the same Runge-Kutta scheme) and what ended the trajectory: convergence
-  to the origin, leaving the box, or an ill-posed loop.
+  to the origin, leaving the box (and which coordinate left it, on which side), or an
+  ill-posed loop. On a plant (``plant=``, input-affine) the state follows the plant's
+  field; a plant declared ``vectorized`` is evaluated in one call per stage.
 * :func:`basin` runs it from every node of a grid over a two-dimensional box and returns
   the true domain of attraction inside the box on that grid (:class:`Basin`), with the
   time at which each trajectory was decided, so that the area can be read off at any
@@ -109,7 +111,8 @@ def _field(A, B, K, L, has_l, membership, gradient, X, cond_max, plant=None):
         Bh = (B.reshape(r, n * m).T @ Ht).reshape(n, m, N)          # B(h)
         Ax = np.einsum("jkN,kN->jN", Ah, Xt)
     else:
-        F, Gx = plant.affine_terms_many(X)          # f(x) (N, n), g(x) (N, n, m)
+        # f(x) (N, n), g(x) (N, n, m); a vectorized plant was checked once, at the start
+        F, Gx = plant.affine_terms_many(X, check=False)
         Ax = np.ascontiguousarray(F.T)
         Bh = np.ascontiguousarray(Gx.transpose(1, 2, 0))
     KX = (K.reshape(r * m, n) @ Xt).reshape(r, m, N)                # K_i x
@@ -190,6 +193,13 @@ class EnsembleResult:
         The step.
     band : float
         The relative band of the settling time.
+    exit_coordinate : (N,) ndarray of int
+        For a trajectory that left the box (status 2), which coordinate left it: the
+        index ``k`` (0-based, the state ``x_{k+1}``) of the one farthest beyond its
+        bound, ``|x_k| / xbar_k`` largest, at the first step outside; -1 for the others.
+    exit_side : (N,) ndarray of int
+        The face it crossed: +1 for ``x_k > xbar_k``, -1 for ``x_k < -xbar_k``, 0 for a
+        trajectory that did not leave the box.
 
     Examples
     --------
@@ -205,6 +215,8 @@ class EnsembleResult:
     (array([1, 1]), ['converged', 'converged'])
     >>> bool(np.all(res.peak_ratio >= 1.0)), res.settling_time.shape
     (True, (2,))
+    >>> res.exit_coordinate, res.exit_side
+    (array([-1, -1]), array([0, 0]))
     """
 
     x0: np.ndarray
@@ -221,6 +233,10 @@ class EnsembleResult:
     t_final: float = 0.0
     dt: float = 0.0
     band: float = 0.02
+    exit_coordinate: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int),
+                                        repr=False)
+    exit_side: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int),
+                                  repr=False)
 
 
 def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final: float,
@@ -274,7 +290,14 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
         memberships and ``hdot = grad h(x) xdot`` with the plant's ``xdot``, the loop
         ``(I_r - G g(x) [L_1 x, ...]) hdot = G (f(x) + g(x) K(h) x)`` solved in the
         same batch. Keep ``box`` inside the model's region (a sector model is not
-        valid outside it).
+        valid outside it). A plant declared ``vectorized`` (its ``f`` and ``g``
+        broadcast over an ``(n, N)`` array of states) is checked once, against its
+        pointwise evaluation at three of the initial states, and then evaluated by one
+        call of ``f`` and one of ``g`` per stage; another plant's functions are tried
+        on the batch at every stage and checked there, else evaluated state by state
+        (correct, but slow). With a sector model, pass also its vectorised
+        ``membership=sector.memberships_many`` and ``gradient=sector.gradients_many``
+        (:class:`tsfuzzy.sector.SectorModel`).
 
     Returns
     -------
@@ -283,8 +306,10 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
     Raises
     ------
     ValueError
-        If ``x0`` has the wrong shape or lies outside the box, a scalar is not > 0, or
-        the vectorised callables disagree with the model's pointwise functions.
+        If ``x0`` has the wrong shape or lies outside the box, a scalar is not > 0,
+        the vectorised callables disagree with the model's pointwise functions, or a
+        plant declared ``vectorized`` does not broadcast over states (the message
+        names ``vectorized``).
     TypeError
         If ``model`` is not a :class:`tsfuzzy.TSModel` or ``gains`` not a Design/Gains.
 
@@ -322,6 +347,8 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
             raise ValueError("plant must be input-affine (Plant.affine(f, g, n, m)) for "
                              "the batched simulation; tsfuzzy.plant_simulation.simulate_plant "
                              "takes any plant, one initial state at a time")
+        if plant.vectorized:  # once: its batched evaluations against the pointwise ones
+            plant.affine_terms_many(X0, check=True)
 
     def f(X):
         return _field(A, B, K, L, has_l, membership, gradient, X, cond_max, plant)
@@ -381,7 +408,8 @@ class _Run:
     ``X``, ``J``, ``status``, ``decided``, ``peak_ratio``, ``peak_u`` become the fields of
     :class:`EnsembleResult`; ``last_out`` is the last sample time outside the band;
     ``active`` the indices of the undecided trajectories and ``first`` the field
-    ``(xdot, u)`` at their states (the first stage of the next step, FSAL); ``ts``,
+    ``(xdot, u)`` at their states (the first stage of the next step, FSAL);
+    ``exit_coordinate`` and ``exit_side`` where a trajectory left the box; ``ts``,
     ``xs``, ``us`` the stored samples.
     """
 
@@ -396,6 +424,8 @@ class _Run:
     active: np.ndarray
     first: tuple
     m: int
+    exit_coordinate: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    exit_side: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     ts: list = field(default_factory=list)
     xs: list = field(default_factory=list)
     us: list = field(default_factory=list)
@@ -419,7 +449,8 @@ def _start(f: Callable, X0: np.ndarray, scale: np.ndarray, band: float, converge
     run = _Run(X=X0.copy(), J=np.zeros(N), status=status, decided=decided,
                peak_ratio=np.ones(N), peak_u=np.linalg.norm(u0, axis=1),
                last_out=last_out, norm0_safe=np.where(norm0 > 0, norm0, 1.0),
-               active=active, first=(k0[active], u0[active]), m=u0.shape[1])
+               active=active, first=(k0[active], u0[active]), m=u0.shape[1],
+               exit_coordinate=np.full(N, -1), exit_side=np.zeros(N, dtype=int))
     if store_every:
         run.ts.append(0.0)
         run.xs.append(run.X.copy())
@@ -461,6 +492,11 @@ def _step(run: _Run, f: Callable, h: float, t_new: float, box: np.ndarray | None
     conv = ok & (np.max(np.abs(xn) / scale, axis=1) <= converged)
     run.status[active[bad]] = 3
     run.status[active[out]] = 2
+    if out.any():  # the coordinate farthest beyond its bound, and the face it crossed
+        x_out = xn[out]
+        k = np.argmax(np.abs(x_out) / box, axis=1)
+        run.exit_coordinate[active[out]] = k
+        run.exit_side[active[out]] = np.where(x_out[np.arange(len(k)), k] > 0, 1, -1)
     run.status[active[conv]] = 1
     run.decided[active[bad | out | conv]] = t_new
     if store:
@@ -485,7 +521,7 @@ def _result(run: _Run, X0: np.ndarray, t: float, t_final: float, dt: float,
         settling_time=settle, peak_ratio=run.peak_ratio, peak_u=run.peak_u, energy=run.J,
         t=np.array(run.ts), x=np.array(run.xs).reshape(len(run.xs), N, n),
         u=np.array(run.us).reshape(len(run.us), N, run.m), t_final=t_final, dt=dt,
-        band=band)
+        band=band, exit_coordinate=run.exit_coordinate, exit_side=run.exit_side)
 
 
 # -- the true domain of attraction --------------------------------------------------------

@@ -46,18 +46,13 @@ from .gradients import check_gradient, check_zeta
 from .lmis import Q_FORMS, X_CORNERS, check_reading
 from .models import TSModel, check_model
 from .polytope import derivative_vertices
-from .results import EPS, FAMILY_TOL, FEASIBLE, UNDECIDED, LocalDesign
+from .results import EPS, FAMILY_TOL, FEASIBLE, UNDECIDED, LocalDesign, warn_if_extreme_gains
 
 #: The LMI families of Theorem 3, in the order the paper lists them.
 FAMILIES = _methods.THEOREM3_FAMILIES
 
-# The families whose blocks are posed with their constant corner (-xbar_k^2 in omega1,
-# -(mu_v phi_v)^2 in Q, -(1 - mu_v)^2 in X) scaled to -1 by the congruence
-# diag(I, 1/sqrt(|corner|)): the same condition G <= 0, with the entries of the blocks
-# brought to one order of magnitude, which Clarabel needs to reach its default accuracy.
-# lyapQF has no constant corner and is posed as it is; the certificate re-evaluates the
-# unscaled blocks.
-SCALED_FAMILIES = ("omega1", "Q", "X")
+#: The families posed with their corner scaled to -1 (:data:`tsfuzzy.methods.SCALED_FAMILIES`).
+SCALED_FAMILIES = _methods.SCALED_FAMILIES
 
 __all__ = [
     "FAMILIES",
@@ -82,7 +77,8 @@ def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
         Lower bounds ``mu_v`` in the open interval (0, 1); ignored (may be None) when
         ``derivative_gain`` is False.
     xbar : (n,) array_like
-        Half-widths of the state box, > 0.
+        Half-widths of the state box, > 0; inside the model's ``region`` when it has one
+        (``-xbar_k >= region[0, k]`` and ``xbar_k <= region[1, k]``).
     zeta : list of r (s_v, n) array_like
         Rows whose convex hull holds ``grad h_v`` on the box.
     derivative_gain : bool
@@ -95,7 +91,8 @@ def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
     Raises
     ------
     ValueError, TypeError
-        With the name of the offending argument.
+        With the name of the offending argument; for an ``xbar`` that leaves the model's
+        region, a ``ValueError`` naming the coordinate and the region's bound.
 
     Examples
     --------
@@ -109,6 +106,15 @@ def check_local_inputs(model: Any, phi: Any, mu: Any, xbar: Any, zeta: Any,
     >>> tsf.local.check_local_inputs(ex.model, 28.5, None, ex.xbar, ex.zeta,
     ...                              derivative_gain=False)[2] is None
     True
+
+    A box larger than the region of a model (here a sector model on ``|x| <= 1.5``):
+
+    >>> well = examples.double_well().sector
+    >>> tsf.local.check_local_inputs(well.model, 1.0, 0.8, [1.5, 2.0],
+    ...                              well.zeta)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    ValueError: xbar[1] = 2 exceeds the model's region in coordinate 1: ... take xbar[1] <= 1.5
     """
     model, phi, mu, xbar, zeta = _validation.local_inputs(check_model(model), phi, mu,
                                                           xbar, zeta, derivative_gain)
@@ -136,13 +142,12 @@ _CHECKED: dict[int, tuple[TSModel, set]] = {}
 
 # -- the design -------------------------------------------------------------------------
 
+@_specs.spec_keywords
 def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
                  mu: ArrayLike | None = None, xbar: ArrayLike, zeta: Sequence[ArrayLike],
                  derivative_gain: bool = True, solver_options: dict | None = None, solver: str | None = None,
                  eps: float = EPS, tol: float = FAMILY_TOL, q_form: str = "statement",
-                 x_corner: str = "(1-mu)^2", decay_rate: float | None = None,
-                 input_bound: tuple | None = None, output_bound: tuple | None = None,
-                 gain_bound: Any = None) -> LocalDesign:
+                 x_corner: str = "(1-mu)^2", **specifications: Any) -> LocalDesign:
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
 
     Poses eq-theo-suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
@@ -195,27 +200,7 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     x_corner : {"(1-mu)^2", "1-mu^2"}, optional
         The corner of the X blocks (see :func:`tsfuzzy.lmis.local_blocks`); ``"1-mu^2"``
         is the proof's scalar step, a variant for the same purpose.
-    decay_rate : float, optional
-        ``beta >= 0``: ``Vdot <= -2 beta V`` on the estimate ``Omega*(1)`` (where the
-        design proves ``|hdot_v| <= phi_v``), posed as in :func:`tsfuzzy.design_global`
-        (``2 beta T_i`` added to eq-theo-suff; chapter 11). From any state of
-        ``Omega*(1)`` the TS closed loop stays there and ``V(x(t)) <= exp(-2 beta t)
-        V(x(0))``; on the plant, the same where the model is the plant on the box.
-    input_bound : (u_max, X0), optional
-        ``||u(t)|| <= u_max`` for every ``t >= 0`` from every initial state of the set
-        ``X0`` (an ``(n, n)`` positive definite matrix or a
-        :class:`tsfuzzy.specs.Hull`), as in :func:`tsfuzzy.design_global`, on the level
-        set ``{V <= 1/s}`` with the block ``s >= 1`` added, so that the level set lies
-        inside ``Omega*(1)`` and the box (:mod:`tsfuzzy.specs`). The bound is proved
-        from ``X0``, not from the whole ellipse ``x' H^{-1} x <= 1``.
-    output_bound : (C, y_max) or (C, y_max, X0), optional
-        ``||C x(t)|| <= y_max`` on the same level set.
-    gain_bound : float or (k_K, k_L), optional
-        Spectral-norm bounds ``||K_j|| <= k_K`` (and ``||L_k|| <= k_L`` with the
-        derivative gain; one number bounds both), as in :func:`tsfuzzy.design_global`.
-        Every specification joins eq-theo-suff (posed ``<= -eps I``, certified
-        ``< 0``); one the design cannot meet gives an ``"undecided"`` verdict (the log
-        det form has no Farkas check), never an exception.
+    specification keywords
 
     Returns
     -------
@@ -240,6 +225,16 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
 
     Notes
     -----
+    The specifications hold on the estimate ``Omega*(1)``, where the design proves
+    ``|hdot_v| <= phi_v``: the decay rate adds ``2 beta T_i`` to eq-theo-suff (chapter
+    11), so that from any state of ``Omega*(1)`` the TS closed loop stays there with
+    ``V(x(t)) <= exp(-2 beta t) V(x(0))``; an input or output bound adds the block
+    ``s >= 1``, so that its level set ``{V <= 1/s}`` lies inside ``Omega*(1)`` and the
+    box (:mod:`tsfuzzy.specs`), and is proved from ``X0``, not from the whole ellipse
+    ``x' H^{-1} x <= 1``. Every specification joins eq-theo-suff (posed ``<= -eps I``,
+    certified ``< 0``); one the design cannot meet gives an ``"undecided"`` verdict (the
+    log det form has no Farkas check), never an exception.
+
     One compiled problem serves every design of the same structure (``r``, ``n``, ``m``,
     the number of rows of each ``zeta[v]``, ``derivative_gain``, ``q_form``,
     ``x_corner``, ``eps``): with Clarabel the blocks' coefficients are assembled from the
@@ -317,27 +312,19 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     eps = _validation.positive_scalar("eps", eps)
     tol = _validation.positive_scalar("tol", tol)
     q_form, x_corner = check_reading(q_form, x_corner)
-    specs = _specs.parse(model, decay_rate=decay_rate, input_bound=input_bound,
-                         output_bound=output_bound, gain_bound=gain_bound,
-                         derivative_gain=derivative_gain)
+    specs = _specs.parse(model, derivative_gain=derivative_gain, **specifications)
     if not derivative_gain:
         mu = None
-    opts = _solve.SolveOptions.parse(solver, solver_options, objective="logdet")
     method = "local" if derivative_gain else "local-noL"
     vertices = derivative_vertices(-phi, phi)
     data = dict(_methods.model_data(model, alpha), phi=phi, mu=mu, xbar=xbar, zeta=zeta,
                 vertices=vertices, q_form=q_form, x_corner=x_corner)
-    # one compiled problem per structure; the data enter at each solve (the direct
-    # assembly), the corners of omega1, Q and X scaled to -1 (a congruence)
-    structure = (tuple(len(z) for z in zeta), q_form, x_corner)
-    if specs is not None:  # the spec's numbers are data too, its flags structure
-        data.update(specs.data())
-        structure += specs.structure()
-    form = _solve.Formulation(_specs.with_specs(_methods.get(method), specs), model.r,
-                              model.n, model.m, data, (), structure, objective="logdet",
-                              eps=eps, scale_corners=SCALED_FAMILIES)
-    # eq-theo-suff is posed with margin eps, so it is certified strictly (< 0)
-    out = _solve.solve_and_certify(form, opts, margin_tol=0.0, tol=tol)
+    # one compiled problem per structure (the method's: the gradient rows' counts and
+    # the reading); the data enter at each solve; eq-theo-suff is posed with margin eps,
+    # so it is certified strictly (< 0)
+    out = _solve.pose(_methods.get(method), (model.r, model.n, model.m), data, specs=specs,
+                      solver=solver, solver_options=solver_options, margin_tol=0.0,
+                      tol=tol, eps=eps)
     H = out.values.get("H", np.full((model.n, model.n), np.nan))
     log_det_H, feasible, message = float("nan"), out.feasible, out.message
     if out.values:
@@ -352,7 +339,7 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
                                   feasible)
     if (q_form, x_corner) != (Q_FORMS[0], X_CORNERS[0]):  # a variant, not Theorem 3
         method += f" [q_form={q_form}, x_corner={x_corner}]"
-    return LocalDesign(method=method, feasible=feasible, K=out.K, L=out.L, P=out.P,
+    design = LocalDesign(method=method, feasible=feasible, K=out.K, L=out.L, P=out.P,
                        margin=family_margins["theo_suff"], status=out.status,
                        solve_time=out.solve_time, wall_time=time.perf_counter() - start,
                        objective=log_det_H, variables=out.values,
@@ -362,6 +349,8 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
                        eps=eps, tol=tol, verdict=FEASIBLE if feasible else UNDECIDED,
                        options=out.options, path=out.path, fallback=out.fallback,
                        well_posed=well_posed, specs=specs)
+    warn_if_extreme_gains(design)
+    return design
 
 
 def _loop_well_posed(model: TSModel, mu: np.ndarray | None, x_corner: str,

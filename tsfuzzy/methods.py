@@ -16,15 +16,16 @@ the local designs of Theorem 3 are ``"local"`` and ``"local-noL"``.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from . import lmis
 
-__all__ = ["METHODS", "REGION_METHODS", "THEOREM3_FAMILIES", "Method", "get", "label",
-           "model_data", "recover_flf", "recover_quadratic"]
+__all__ = ["BOOK_METHODS", "METHODS", "REGION_METHODS", "SCALED_FAMILIES",
+           "THEOREM3_FAMILIES", "Method", "get", "label", "model_data", "recover_flf",
+           "recover_quadratic", "register", "unregister"]
 
 
 def model_data(model: Any, alpha: float | None) -> dict:
@@ -159,6 +160,34 @@ class Method:
         Whether the law has the derivative gain ``L(hdot)``.
     local : bool
         A local design of Theorem 3 (box, gradient vertices, ``log det H``).
+    inputs : tuple of str
+        The entries of ``data`` the blocks read beyond the model data (``"A"``,
+        ``"B"``, ``"aA"``, ``"aB"``, ``"alpha"``): a design or a check of another
+        solver's answer must give each of them.
+    parameters : tuple of str
+        The entries of ``data`` posed as ``cvxpy.Parameter`` in the bounded form (one
+        compiled problem serves every value of them); every other entry is a constant
+        of the compiled problem and must be fixed by :attr:`structure`.
+    structure : callable
+        ``structure(data) -> tuple``: what of the constant data fixes the compiled
+        problem (part of its cache key), e.g. the number of derivative vertices and
+        their zero pattern. Default: nothing.
+    pattern_only : tuple of str
+        Constant entries that the blocks read only through their zero pattern (their
+        values enter through a parameter, as ``vertices`` through ``weights``).
+    objective : {"bounded", "logdet"}
+        The form the condition is solved in: the bounded feasibility form (minimise
+        ``t``, certified both ways) or the log det form (maximise ``log det H``,
+        certified feasible only).
+    scale_corners : tuple of str
+        Families posed with their constant corner scaled to -1 by a congruence (log det
+        form only; the certificate re-evaluates the unscaled blocks).
+    takes_specs : bool
+        Whether the design specifications (:mod:`tsfuzzy.specs`) can be added to it.
+    derive : callable
+        ``derive(data) -> data``: the data the blocks read that follow from the inputs
+        (Theorem 2's ``weights``, the products of the vertices with ``B`` and
+        ``alpha B``). Default: the data as given.
 
     Examples
     --------
@@ -181,6 +210,54 @@ class Method:
     bound: str
     derivative_gain: bool
     local: bool = False
+    inputs: tuple[str, ...] = ()
+    parameters: tuple[str, ...] = ("A", "B")
+    structure: Callable[[dict], tuple] = field(default=lambda data: (), repr=False)
+    pattern_only: tuple[str, ...] = ()
+    objective: str = "bounded"
+    scale_corners: tuple[str, ...] = ()
+    takes_specs: bool = False
+    derive: Callable[[dict], dict] = field(default=lambda data: data, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise TypeError(f"Method name must be a non-empty str, got {self.name!r}")
+        for name in ("variables", "blocks", "recover", "structure", "derive"):
+            if not callable(getattr(self, name)):
+                raise TypeError(f"Method {name} must be callable, got "
+                                f"{type(getattr(self, name)).__name__}")
+        if self.objective not in ("bounded", "logdet"):
+            raise ValueError(f"Method objective must be 'bounded' or 'logdet', got "
+                             f"{self.objective!r}")
+        if self.bound not in ("none", "nullsum", "vertices"):
+            raise ValueError(f"Method bound must be 'none', 'nullsum' or 'vertices', got "
+                             f"{self.bound!r}")
+        for name in ("strict", "inputs", "parameters", "pattern_only", "scale_corners"):
+            value = getattr(self, name)
+            if not (isinstance(value, tuple) and all(isinstance(v, str) for v in value)):
+                raise TypeError(f"Method {name} must be a tuple of str, got {value!r}")
+
+
+def _vertex_structure(data: dict) -> tuple:
+    # the vertex values are parameters (``weights``): only their number and zero pattern
+    # fix the compiled problem, so a sweep over phi (or lower/upper) re-solves one problem
+    V = np.asarray(data["vertices"])
+    return (V.shape, (V != 0).tobytes())
+
+
+def _vertex_weights(data: dict) -> dict:
+    # the vertex values enter through these parameters (lmis.vertex_products)
+    if data.get("weights") is not None:
+        return data
+    return {**data, "weights": lmis.vertex_products(data["B"], data["aB"],
+                                                    np.asarray(data["vertices"]))}
+
+
+def _local_structure(data: dict) -> tuple:
+    # the log det form's data enter at each solve; the gradient rows' counts and the
+    # reading (q_form, x_corner) fix the blocks' sizes and form
+    return (tuple(len(z) for z in data["zeta"]), data.get("q_form", lmis.Q_FORMS[0]),
+            data.get("x_corner", lmis.X_CORNERS[0]))
 
 
 def _quadratic_blocks(V: dict, data: dict, bmat: Callable) -> dict:
@@ -238,25 +315,130 @@ _LOCAL_FAMILIES = ("theo_suff",)
 #: The LMI families of Theorem 3, in the order the paper lists them (chapter 5).
 THEOREM3_FAMILIES: tuple[str, ...] = ("theo_suff", "omega1", "Q", "X", "lyapQF")
 
-#: Every method, by name.
+#: The families of Theorem 3 posed with their constant corner (-xbar_k^2 in omega1,
+#: -(mu_v phi_v)^2 in Q, -(1 - mu_v)^2 in X) scaled to -1 by the congruence
+#: diag(I, 1/sqrt(|corner|)): the same condition, with the entries of the blocks brought
+#: to one order of magnitude, which Clarabel needs to reach its default accuracy.
+#: lyapQF has no constant corner and is posed as it is.
+SCALED_FAMILIES: tuple[str, ...] = ("omega1", "Q", "X")
+
+_FLF_PARAMETERS = ("A", "B", "aA", "aB", "alpha")
+_LOCAL_INPUTS = ("alpha", "phi", "xbar", "zeta", "vertices")  # and mu with L
+
+#: Every method, by name (:func:`register` adds one of your own).
 METHODS: dict[str, Method] = {m.name: m for m in (
     Method("quadratic", "quadratic PDC", "quadratic PDC", lmis.quadratic_variables,
-           _quadratic_blocks, ("quadratic",), recover_quadratic, False, "none", False),
+           _quadratic_blocks, ("quadratic",), recover_quadratic, False, "none", False,
+           takes_specs=True),
     Method("nullsum", "FLF PDC, null-sum", "FLF PDC, null-sum bound", _flf(False, True),
-           _nullsum_blocks, ("nullsum",), recover_flf, True, "nullsum", False),
+           _nullsum_blocks, ("nullsum",), recover_flf, True, "nullsum", False,
+           inputs=("alpha", "phi"), parameters=_FLF_PARAMETERS + ("phi",),
+           takes_specs=True),
     Method("global-noL", "Theorem 2 without L", "Theorem 2 without $L$", _flf(False),
            _global_blocks("global-noL"), ("global-noL",), recover_flf, True, "vertices",
-           False),
+           False, inputs=("alpha", "vertices"), parameters=_FLF_PARAMETERS + ("weights",),
+           structure=_vertex_structure, pattern_only=("vertices",), takes_specs=True,
+           derive=_vertex_weights),
     Method("global", "Theorem 2", r"Theorem 2 with $L(\dot h)$", _flf(True),
-           _global_blocks("global"), ("global",), recover_flf, True, "vertices", True),
+           _global_blocks("global"), ("global",), recover_flf, True, "vertices", True,
+           inputs=("alpha", "vertices"), parameters=_FLF_PARAMETERS + ("weights",),
+           structure=_vertex_structure, pattern_only=("vertices",), takes_specs=True,
+           derive=_vertex_weights),
     Method("local", "Theorem 3", r"Theorem 3 with $L(\dot h)$", _local(True), _local_blocks,
-           _LOCAL_FAMILIES, recover_flf, True, "vertices", True, local=True),
+           _LOCAL_FAMILIES, recover_flf, True, "vertices", True, local=True,
+           inputs=_LOCAL_INPUTS + ("mu",), parameters=(), structure=_local_structure,
+           objective="logdet", scale_corners=SCALED_FAMILIES, takes_specs=True),
     Method("local-noL", "Theorem 3 without L", "Theorem 3 without $L$", _local(False),
-           _local_blocks, _LOCAL_FAMILIES, recover_flf, True, "vertices", False, local=True),
+           _local_blocks, _LOCAL_FAMILIES, recover_flf, True, "vertices", False, local=True,
+           inputs=_LOCAL_INPUTS, parameters=(), structure=_local_structure,
+           objective="logdet", scale_corners=SCALED_FAMILIES, takes_specs=True),
     # not a control law: the largest common ellipse of printed P_i (chapter 8)
     Method("common-ellipse", "common ellipse", "largest ellipse inside every x'P_i x <= 1",
-           _ellipse_variables, _ellipse_blocks, ("H",), _no_gains, False, "none", False),
+           _ellipse_variables, _ellipse_blocks, ("H",), _no_gains, False, "none", False,
+           inputs=("P_inv",), parameters=(), objective="logdet"),
 )}
+
+
+def register(method: Method, *, replace: bool = False) -> Method:
+    """Add a condition of your own to the registry, so that every design path poses it.
+
+    A registered method is designed by :func:`tsfuzzy.designs.design_condition`,
+    certified both ways by the same numpy checks as the book's (the blocks re-evaluated
+    at the solver's numbers; the Farkas check of its multipliers, in the bounded form),
+    and checked on another solver's answer by :func:`tsfuzzy.certificates.check_answer`.
+
+    Parameters
+    ----------
+    method : Method
+        The condition: its variables, blocks (with ``strict`` families), recovery of
+        the gains, the inputs it reads, its parameters and structure.
+    replace : bool, optional
+        Replace a method of the same name (refused for the book's own methods).
+
+    Returns
+    -------
+    Method
+        ``method``, now ``METHODS[method.name]``.
+
+    Raises
+    ------
+    TypeError
+        If ``method`` is not a :class:`Method`.
+    ValueError
+        If the name is taken (and ``replace`` is False), or is one of the book's.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> import tsfuzzy as tsf
+    >>> mine = dataclasses.replace(tsf.methods.get("quadratic"), name="my-quadratic",
+    ...                            label="my quadratic PDC", takes_specs=False)
+    >>> tsf.methods.register(mine).name in tsf.methods.METHODS
+    True
+    >>> tsf.methods.unregister("my-quadratic")
+    """
+    if not isinstance(method, Method):
+        raise TypeError(f"method must be a tsfuzzy.methods.Method, got "
+                        f"{type(method).__name__}")
+    if method.name in BOOK_METHODS:
+        raise ValueError(f"{method.name!r} is one of the book's methods; choose another name")
+    if method.name in METHODS and not replace:
+        raise ValueError(f"a method {method.name!r} is registered already (replace=True "
+                         f"replaces it)")
+    METHODS[method.name] = method
+    return method
+
+
+def unregister(name: str) -> None:
+    """Remove a method added by :func:`register` (the book's own stay).
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is one of the book's methods or not registered.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> tsf.methods.unregister("global")
+    Traceback (most recent call last):
+        ...
+    ValueError: 'global' is one of the book's methods; it cannot be removed
+    """
+    if name in BOOK_METHODS:
+        raise ValueError(f"{name!r} is one of the book's methods; it cannot be removed")
+    if name not in METHODS:
+        raise ValueError(f"no method {name!r} is registered")
+    del METHODS[name]
+
+
+#: The book's own methods (:func:`register` adds others beside them).
+BOOK_METHODS: tuple[str, ...] = tuple(METHODS)
 
 #: The methods of the stabilization regions, from the most to the least conservative.
 REGION_METHODS: tuple[str, ...] = ("quadratic", "nullsum", "global-noL", "global")

@@ -113,6 +113,14 @@ class PlantSimulation:
     region_exit : float
         When the state first left the model's region (``inf`` if never, or if the
         model states no region).
+    region_exit_coordinate : int or None
+        Which coordinate left the region then: the index ``k`` (0-based) of the
+        state ``x_{k+1}`` that reached a face of the box first (None if the state did
+        not leave it).
+    region_exit_face : str
+        That face in words, ``"x3 > 0.5"`` (coordinates numbered from 1, as ``x1``,
+        ``x2``, ... in the book; the bound crossed, ``region[1, k]`` or
+        ``region[0, k]``), or ``""`` if the state did not leave the region.
     hdot_exit : float
         When some ``hdot_k`` first left ``[lower_k, upper_k]`` (``inf`` if never or if
         no bound was assumed).
@@ -141,6 +149,8 @@ class PlantSimulation:
     (True, inf, 'none: the design assumes no bound on hdot')
     >>> bool(abs(res.x[-1, 0]) < 1e-2)
     True
+    >>> res.region_exit_coordinate, res.region_exit_face
+    (None, '')
     """
 
     t: np.ndarray
@@ -158,6 +168,8 @@ class PlantSimulation:
     min_loop_det: float
     success: bool
     message: str
+    region_exit_coordinate: int | None = field(default=None, repr=False)
+    region_exit_face: str = field(default="", repr=False)
 
     @property
     def ok(self) -> bool:
@@ -208,6 +220,8 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
     Returns
     -------
     PlantSimulation
+        With ``region_exit`` and, for it, which coordinate left the region and through
+        which face (``region_exit_coordinate``, ``region_exit_face``).
 
     Raises
     ------
@@ -350,6 +364,8 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
             message = f"the state left the model's region at t = {first['region']:.4g}"
     elif not sol.success:
         message = str(sol.message)
+    coordinate, face = (_exit_face(region, sol.y_events[0][0])
+                        if np.isfinite(first.get("region", np.inf)) else (None, ""))
     with np.errstate(invalid="ignore"):
         max_abs = np.nanmax(np.abs(HD), axis=0) if np.isfinite(HD).any() else \
             np.full(model.r, np.nan)
@@ -358,4 +374,16 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
         region_exit=first.get("region", np.inf), hdot_exit=first.get("hdot", np.inf),
         lower=lower, upper=upper, bounds_from=bounds_from, max_abs_hdot=max_abs,
         min_loop_det=float(np.nanmin(np.abs(DET))) if np.isfinite(DET).any() else np.nan,
-        success=bool(sol.success), message=message)
+        success=bool(sol.success), message=message, region_exit_coordinate=coordinate,
+        region_exit_face=face)
+
+
+def _exit_face(region: np.ndarray, x: np.ndarray) -> tuple[int, str]:
+    """The coordinate of ``x`` (a state on the region's boundary) nearest a face of the
+    region, relative to the region's width, and that face in words (``"x3 > 0.5"``)."""
+    width = region[1] - region[0]
+    below, above = (x - region[0]) / width, (region[1] - x) / width
+    k = int(np.argmin(np.minimum(below, above)))
+    if above[k] <= below[k]:
+        return k, f"x{k + 1} > {region[1, k]:g}"
+    return k, f"x{k + 1} < {region[0, k]:g}"

@@ -186,9 +186,9 @@ class Frontier:
     it at which it was certified infeasible by a Farkas certificate): a certified
     bracket. Points that neither certificate decides (``"undecided"``, within a thin band
     of the frontier) are bisected as if infeasible but never become ``b_hi``, so
-    ``b_hi - b_lo`` is at most ``tol`` unless undecided points lay inside (counted in
-    ``n_undecided``). The reported ``b_max`` is ``b_lo``: a value the method is certified
-    to reach.
+    ``b_hi - b_lo`` is at most ``tol`` unless undecided points lie inside: ``wide`` marks
+    those brackets, ``n_inside`` counts their undecided points. The reported ``b_max`` is
+    ``b_lo``: a value the method is certified to reach.
 
     Attributes
     ----------
@@ -214,6 +214,12 @@ class Frontier:
     kind_hi : dict of str to (na,) ndarray of str
         The kind of the Farkas certificate at ``b_hi`` (``"exact"`` or ``"bounded"``;
         ``""`` where there is no certified infeasible end).
+    wide : dict of str to (na,) ndarray of bool
+        ``status == "bracketed"`` but ``b_hi - b_lo > tol``: the bracket is certified at
+        both ends, wider than asked because undecided points lie inside it.
+    n_inside : dict of str to (na,) int ndarray
+        Undecided designs strictly inside the certified bracket ``(b_lo, b_hi)`` (0
+        where there is none).
     decrease_ok : dict of str to (na,) ndarray of bool or None
         :func:`tsfuzzy.check_decrease` ``.ok`` of the design at ``b_max`` (False where
         ``b_max`` is nan; None if ``certify`` was False).
@@ -238,6 +244,8 @@ class Frontier:
     True
     >>> bool(f.b_max["quadratic"][0] == f.b_lo["quadratic"][0])
     True
+    >>> f.wide["quadratic"], f.n_inside["quadratic"]
+    (array([False]), array([0]))
     """
 
     a: np.ndarray
@@ -256,6 +264,8 @@ class Frontier:
     n_undecided: dict[str, np.ndarray] = None
     verdict_low: dict[str, np.ndarray] = None
     kind_hi: dict[str, np.ndarray] = None
+    wide: dict[str, np.ndarray] = None
+    n_inside: dict[str, np.ndarray] = None
 
     def __repr__(self) -> str:
         return (f"Frontier({self.a.size} values of a, methods={self.methods}, "
@@ -354,7 +364,7 @@ def _grid_task(task: tuple) -> tuple:
 def _bisect_task(task: tuple) -> tuple:
     """Bisection of ``b`` for one (method, a):
     (b_lo, b_hi, status, decrease_ok, n, n_undecided, verdict at the lower end, kind of
-    the certificate at b_hi)."""
+    the certificate at b_hi, wide, undecided points inside the bracket)."""
     family, method, a, lo, hi, tol, alpha, phi, certify, n_samples, solver = task
     res = certified_bisection(
         lambda b: _designs.design_method(method, family(a, b), alpha=alpha, phi=phi, **solver),
@@ -362,7 +372,8 @@ def _bisect_task(task: tuple) -> tuple:
         split=lambda x, y: 0.5 * (x + y), narrow=lambda x, y: y - x <= tol)
     ok = bool(certify and res.design is not None
               and check_decrease(res.design, n_samples=n_samples).ok)
-    return res.lo, res.hi, res.status, ok, res.n, res.undecided, res.verdict_low, res.kind_hi
+    return (res.lo, res.hi, res.status, ok, res.n, res.undecided, res.verdict_low,
+            res.kind_hi, res.wide, res.inside)
 
 
 # -- the public functions ---------------------------------------------------------------------
@@ -474,7 +485,8 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
 
     For each method and each ``a[i]``, the design is tried at both ends of ``bracket``;
     if it is feasible at the lower end and infeasible at the upper end, the interval is
-    halved until it is at most ``tol`` wide. This assumes that, at fixed ``a``, the
+    halved until it is at most ``tol`` wide (the certified bracket can end wider, with
+    undecided points inside it: ``Frontier.wide``). This assumes that, at fixed ``a``, the
     feasible ``b`` form an interval that contains the lower end of the bracket (check it,
     e.g. against :func:`feasibility_grid`).
 
@@ -547,12 +559,14 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
               solver) for m in methods for ai in a]
     out = map_tasks(executor, _bisect_task, tasks)
     b_max, b_lo, b_hi, status, dec, undecided, v_low = {}, {}, {}, {}, {}, {}, {}
-    kind_hi = {}
+    kind_hi, wide, inside = {}, {}, {}
     for k, m in enumerate(methods):
         rows = out[k * a.size:(k + 1) * a.size]
         undecided[m] = np.array([r[5] for r in rows], dtype=int)
         v_low[m] = np.array([r[6] for r in rows], dtype=object).astype(str)
         kind_hi[m] = np.array([r[7] for r in rows], dtype="<U7")
+        wide[m] = np.array([r[8] for r in rows], dtype=bool)
+        inside[m] = np.array([r[9] for r in rows], dtype=int)
         b_lo[m] = np.array([r[0] for r in rows], dtype=float)
         b_hi[m] = np.array([r[1] for r in rows], dtype=float)
         status[m] = np.array([r[2] for r in rows], dtype=object).astype(str)
@@ -563,4 +577,4 @@ def frontier(family: Callable[[float, float], TSModel], a: ArrayLike,
                     alpha=alpha, phi=phi, n_designs=int(sum(r[4] for r in out)),
                     wall_time=time.perf_counter() - start, n_undecided=undecided,
                     kind_hi=kind_hi,
-                    verdict_low=v_low)
+                    verdict_low=v_low, wide=wide, n_inside=inside)

@@ -11,6 +11,7 @@ words, ``MARGIN_TOL`` and :class:`FarkasCertificate` belong to the solve layer
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,8 +31,10 @@ from .models import TSModel
 __all__ = [
     "DESIGN_VERDICTS",
     "EPS",
+    "EXTREME_GAINS",
     "FAMILY_TOL",
     "FEASIBLE",
+    "GAIN_WARNING",
     "INFEASIBLE",
     "MARGIN_TOL",
     "UNDECIDED",
@@ -40,8 +43,10 @@ __all__ = [
     "DecreaseCheck",
     "Design",
     "FarkasCertificate",
+    "GainSize",
     "LMIVerdict",
     "LocalDesign",
+    "warn_if_extreme_gains",
 ]
 
 #: Margin by which the strict inequalities of eq-theo-suff are posed in Theorem 3
@@ -329,6 +334,25 @@ class Design:
         return (self.verdict == FEASIBLE
                 and all(np.all(np.isfinite(g)) for g in (self.K, self.L, self.P)))
 
+    @property
+    def gain_size(self) -> GainSize:
+        """GainSize: how large the gains are, and whether extreme (NaN without gains).
+
+        The size of the gains a design bought (a decay rate, a tight bound): the largest
+        spectral norms ``||K_j||``, ``||L_k||`` and how much the feedback outweighs the
+        model, ``max ||B_i K_j|| / max(1, max ||A_i||)``.
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> from tsfuzzy.paper import examples
+        >>> model = examples.stabilization_example(0.0, 1.0)
+        >>> calm, fast = tsf.design_quadratic(model), tsf.design_quadratic(model, decay_rate=0.3)
+        >>> calm.gain_size.extreme, bool(fast.gain_size.K > calm.gain_size.K)
+        (False, True)
+        """
+        return GainSize.of(self)
+
     def require_gains(self) -> None:
         """Raise a ``ValueError`` naming the verdict if the design has no gains.
 
@@ -404,6 +428,109 @@ class Design:
         if h is None:
             h = self.model.memberships(x)
         return (self.K_of(h) + self.L_of(hdot)) @ x
+
+
+#: A design's gains are *extreme* when the feedback outweighs the model by more than this:
+#: ``max ||B_i K_j|| > GAIN_WARNING * max(1, max ||A_i||)`` (or the same with ``L_k``).
+#: The certificate holds for them, but an actuator, noise and unmodelled dynamics will
+#: not: a specification that buys such gains warns (``UserWarning``).
+GAIN_WARNING = 1e3
+#: The start of that warning's message (to filter it: ``warnings.filterwarnings``).
+EXTREME_GAINS = "the specifications of this"
+
+
+@dataclass(frozen=True)
+class GainSize:
+    """The size of a design's gains (:attr:`Design.gain_size`).
+
+    Attributes
+    ----------
+    K, L : float
+        ``max_j ||K_j||_2`` and ``max_k ||L_k||_2`` (NaN without gains).
+    ratio : float
+        ``max(||B_i K_j||, ||B_i L_k||) / max(1, max_i ||A_i||)``: how much the feedback
+        outweighs the model.
+    extreme : bool
+        ``ratio > GAIN_WARNING``.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> g = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0)).gain_size
+    >>> g.extreme, bool(g.K > 0), g.L
+    (False, True, 0.0)
+    """
+
+    K: float
+    L: float
+    ratio: float
+    extreme: bool
+
+    @classmethod
+    def of(cls, design: Any) -> GainSize:
+        """The gain size of a design (NaN without gains).
+
+        Parameters
+        ----------
+        design : Design
+
+        Returns
+        -------
+        GainSize
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> from tsfuzzy.paper import examples
+        >>> bad = tsf.design_quadratic(examples.stabilization_example(10.0, 2.0))
+        >>> tsf.results.GainSize.of(bad).extreme
+        False
+        """
+        if not design.has_gains:
+            return cls(float("nan"), float("nan"), float("nan"), False)
+        K, L = np.asarray(design.K), np.asarray(design.L)
+        A, B = np.asarray(design.model.A), np.asarray(design.model.B)
+        k = float(max(np.linalg.norm(Kj, 2) for Kj in K))
+        ell = float(max(np.linalg.norm(Lk, 2) for Lk in L))
+        feedback = max(np.linalg.norm(Bi @ G, 2) for Bi in B for G in (*K, *L))
+        ratio = float(feedback / max(1.0, max(np.linalg.norm(Ai, 2) for Ai in A)))
+        return cls(k, ell, ratio, ratio > GAIN_WARNING)
+
+    def __str__(self) -> str:
+        return (f"max ||K_j|| = {self.K:.3g}, max ||L_k|| = {self.L:.3g}; the feedback "
+                f"is {self.ratio:.3g} x the model (max ||B K|| / max(1, ||A||))")
+
+
+def warn_if_extreme_gains(design: Any, stacklevel: int = 3) -> None:
+    """Warn (``UserWarning``) if a design with specifications bought extreme gains.
+
+    Parameters
+    ----------
+    design : Design
+        A design; nothing is said unless it has ``specs`` and its
+        :attr:`Design.gain_size` is extreme.
+    stacklevel : int, optional
+        Passed to :func:`warnings.warn` (the caller of the design by default).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.design_quadratic(examples.stabilization_example(0.0, 1.0), decay_rate=0.3)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error")
+    ...     tsf.results.warn_if_extreme_gains(d)   # moderate gains: nothing said
+    """
+    if getattr(design, "specs", None) is None:
+        return
+    size = design.gain_size
+    if size.extreme:
+        warnings.warn(f"{EXTREME_GAINS} {design.method} design bought extreme "
+                      f"gains: {size} (above {GAIN_WARNING:g} x). They are certified on "
+                      f"the TS model; an actuator, noise and unmodelled dynamics will not "
+                      f"bear them", UserWarning, stacklevel=stacklevel)
 
 
 @dataclass(frozen=True)

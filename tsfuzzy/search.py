@@ -28,6 +28,7 @@ pass :func:`tsfuzzy.check_decrease`, and for :func:`doa_area_search`
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
@@ -41,11 +42,11 @@ from . import _validation, checks, designs, doa, regions
 from . import methods as _methods
 from . import specs as _specs
 from ._sweep import certified_bisection, map_tasks
-from ._validation import positive_scalar, real_array
+from ._validation import comparable, positive_scalar, real_array
 from .checks import check_decrease
 from .local import design_local
 from .models import TSModel, check_model
-from .results import Design, LocalDesign
+from .results import EXTREME_GAINS, Design, LocalDesign, warn_if_extreme_gains
 
 __all__ = ["AlphaSearch", "DoaSearch", "PhiSearch", "SpecSearch", "best_alpha",
            "doa_area_search", "largest_decay_rate", "largest_phi", "smallest_gain_bound",
@@ -78,6 +79,14 @@ class _Certified:
 
     def _why_not(self) -> str:
         return "the design fails the sampled decrease (check_decrease)"
+
+
+def _wide_note(what: str, lo: float, hi: float, measure: str, inside: int) -> str:
+    """What a search says when its certified bracket is wider than asked."""
+    lo_s, hi_s = comparable(lo, hi)
+    count = f"{inside} undecided design" + ("" if inside == 1 else "s")
+    return (f"the certified bracket [{lo_s}, {hi_s}] of {what} is wider than asked "
+            f"({measure}): {count} inside it, never taken as its end")
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,6 +122,16 @@ class AlphaSearch(_Certified):
         LMI designs solved in all bisections.
     wall_time : float
         Seconds.
+    wide : bool
+        The bisection of ``b`` at ``alpha`` ended with its certified bracket wider than
+        ``tol`` (undecided designs inside it, never taken as its end): ``best_b_max``
+        is certified, but may lie further than ``tol`` below the frontier.
+    note : str
+        That, in words, with the bracket and the undecided designs (``""`` unless
+        ``wide``).
+    n_wide : int
+        Bisections (grid and refinement) whose certified bracket was wider than
+        ``tol``.
 
     Examples
     --------
@@ -124,6 +143,8 @@ class AlphaSearch(_Certified):
     ('global', 10.0, (3,), (3, 2))
     >>> res.refined, res.design.method, bool(res.alpha == res.grid_alpha)
     (False, 'global', True)
+    >>> res.wide, res.note, res.n_wide
+    (False, '', 0)
     """
 
     method: str
@@ -141,6 +162,9 @@ class AlphaSearch(_Certified):
     evaluations: np.ndarray = field(repr=False)
     n_designs: int
     wall_time: float
+    wide: bool = False
+    note: str = ""
+    n_wide: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,13 +271,16 @@ def _count(name: str, value: Any, minimum: int) -> int:
 
 # -- best alpha for a frontier ------------------------------------------------------------
 
-def _bmax_task(task: tuple) -> tuple[float, int]:
+def _bmax_task(task: tuple) -> tuple[float, int, bool, float, int]:
+    """``(b_max, designs, wide, b_hi, undecided designs inside the bracket)`` at one
+    ``alpha``."""
     family, a, method, alpha, phi, bracket, tol = task
     f = regions.frontier(family, [a], [method], bracket=bracket, tol=tol, alpha=alpha,
                          phi=phi, certify=False)
     status = str(f.status[method][0])
     value = -np.inf if status == "below" else float(f.b_max[method][0])
-    return value, int(f.n_designs)
+    return (value, int(f.n_designs), bool(f.wide[method][0]), float(f.b_hi[method][0]),
+            int(f.n_inside[method][0]))
 
 
 def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str = "global",
@@ -347,7 +374,8 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
                          f"(a, b) = ({a:g}, {br[0]:g})")
     k = int(np.argmax(values))
     evals = [(float(al), float(v)) for al, v in zip(alphas, values)]
-    best_a, best_v = float(alphas[k]), float(values[k])
+    ends = [o[2:] for o in out]  # (wide, b_hi, inside) of each bisection, as evals
+    best_a, best_v, k_best = float(alphas[k]), float(values[k]), k
     refined = False
     if refine and alphas.size >= 2:
         lo = np.log10(alphas[max(k - 1, 0)])
@@ -355,16 +383,23 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
 
         def negative(s: float) -> float:
             nonlocal n_designs
-            v, nd = _bmax_task((family, a, method, float(10 ** s), phi, br, tol))
+            v, nd, *end = _bmax_task((family, a, method, float(10 ** s), phi, br, tol))
             n_designs += nd
             evals.append((float(10 ** s), float(v)))
+            ends.append(tuple(end))
             return -v if np.isfinite(v) else 1e3
 
         optimize.minimize_scalar(negative, bounds=(lo, hi), method="bounded",
                                  options={"xatol": xatol, "maxiter": maxiter})
-        for al, v in evals[alphas.size:]:
+        for j, (al, v) in enumerate(evals[alphas.size:], start=alphas.size):
             if v > best_v:
-                best_a, best_v, refined = al, v, True
+                best_a, best_v, refined, k_best = al, v, True, j
+    wide, b_hi, inside = ends[k_best]
+    note = ""
+    if wide:
+        width_s, tol_s = comparable(b_hi - best_v, tol)
+        note = _wide_note(f"b_max at alpha = {best_a:.6g}", best_v, b_hi,
+                          f"b_hi - b_lo = {width_s} > tol = {tol_s}", inside)
     design = designs.design_method(method, family(a, best_v), alpha=best_a, phi=phi)
     dec = bool(design.feasible and check_decrease(design).ok)
     return AlphaSearch(method=method, a=a, alphas=alphas, b_max=np.where(
@@ -372,7 +407,8 @@ def best_alpha(family: Callable[[float, float], TSModel], a: float, method: str 
         grid_b_max=float(values[k]), alpha=best_a, best_b_max=best_v, refined=refined,
         design=design, decrease_ok=dec, certified=bool(design.feasible and dec),
         evaluations=np.array(evals), n_designs=int(n_designs),
-        wall_time=time.perf_counter() - start)
+        wall_time=time.perf_counter() - start, wide=bool(wide), note=note,
+        n_wide=int(sum(e[0] for e in ends)))
 
 
 # -- the domain-of-attraction area ---------------------------------------------------------
@@ -641,7 +677,8 @@ class PhiSearch(_Certified):
         certificate (``nan`` if none): ``(phi_max, phi_hi)`` is a certified bracket.
     status : str
         ``"bracketed"``, ``"above"``, ``"below"`` or ``"unbracketed"``, as in
-        :class:`tsfuzzy.regions.Frontier`.
+        :class:`tsfuzzy.regions.Frontier`. ``"bracketed"`` says that both ends are
+        certified; ``wide`` says whether the bracket is also as narrow as ``rtol`` asks.
     design : Design or None
         The design at ``phi_max`` (None if ``status == "below"``).
     all_certified : bool
@@ -655,6 +692,12 @@ class PhiSearch(_Certified):
     kind_hi : str
         The kind of the Farkas certificate at ``phi_hi`` (``"exact"`` or ``"bounded"``,
         :class:`tsfuzzy.results.FarkasCertificate`); ``""`` when ``phi_hi`` is ``nan``.
+    wide : bool
+        ``"bracketed"``, but wider than asked: ``phi_hi / phi_max > 1 + rtol``, because
+        undecided designs lie between the two ends (never taken as ``phi_hi``).
+    note : str
+        That, in words: the bracket, ``phi_hi / phi_max - 1`` against ``rtol`` and the
+        number of undecided designs inside it (``""`` unless ``wide``).
 
     Examples
     --------
@@ -666,6 +709,8 @@ class PhiSearch(_Certified):
     ('bracketed', 2.828, 4.0, 'exact')
     >>> res.certified, res.all_certified, res.design.method
     (True, True, 'global')
+    >>> res.wide, res.note
+    (False, '')
     """
 
     method: str
@@ -679,13 +724,17 @@ class PhiSearch(_Certified):
     n_designs: int
     n_undecided: int = 0
     kind_hi: str = ""
+    wide: bool = False
+    note: str = ""
 
 
 def largest_phi(model: TSModel, method: str, *, alpha: float,
                 bracket: tuple[float, float] = (1e-3, 1e3), rtol: float = 1e-3) -> PhiSearch:
     """The largest symmetric bound ``|hdot_i| <= phi`` for which a method is feasible.
 
-    Bisection on ``log phi`` inside ``bracket`` until ``phi_hi / phi_max <= 1 + rtol``.
+    Bisection on ``log phi`` inside ``bracket`` until ``phi_hi / phi_max <= 1 + rtol``;
+    an undecided design is bisected as if infeasible but never becomes ``phi_hi``, so the
+    certified bracket can end wider than that (``PhiSearch.wide`` and ``note`` say so).
     Every feasible design met is checked with :func:`tsfuzzy.check_decrease`. This
     assumes that the feasible ``phi`` form an interval containing the lower end (true for
     these conditions: a solution for ``phi`` solves every smaller bound, since the
@@ -749,8 +798,13 @@ def largest_phi(model: TSModel, method: str, *, alpha: float,
         certified = all_ok
     else:
         certified = bool(check_decrease(res.design).ok)
+    note = ""
+    if res.wide:
+        excess_s, rtol_s = comparable(res.hi / res.lo - 1, rtol)
+        note = _wide_note("phi", res.lo, res.hi,
+                          f"phi_hi / phi_max - 1 = {excess_s} > rtol = {rtol_s}", res.inside)
     return PhiSearch(method, alpha, res.lo, res.hi, res.status, res.design, all_ok,
-                     certified, res.n, res.undecided, res.kind_hi)
+                     certified, res.n, res.undecided, res.kind_hi, res.wide, note)
 
 
 # -- the best of each specification (tsfuzzy.specs) ----------------------------------------
@@ -775,7 +829,7 @@ class SpecSearch(_Certified):
     status : str
         ``"bracketed"``, ``"above"`` (feasible at the hard end of the bracket),
         ``"below"`` (not feasible at its easy end) or ``"unbracketed"``, as in
-        :class:`PhiSearch`.
+        :class:`PhiSearch` (``"bracketed"``: both ends certified; see ``wide``).
     design : Design or None
         The design at ``best`` (None if ``status == "below"``).
     certified : bool
@@ -790,6 +844,13 @@ class SpecSearch(_Certified):
     check_time : float
         Seconds of its :func:`tsfuzzy.check_decrease` of ``design`` (part of
         ``wall_time``; the rest is the bisection's designs).
+    wide : bool
+        ``"bracketed"``, but ``best`` and ``limit`` lie further apart than the
+        tolerance asked, because undecided designs lie between them (never taken as
+        ``limit``).
+    note : str
+        That, in words: the bracket, its width against the tolerance and the number of
+        undecided designs inside it (``""`` unless ``wide``).
 
     Examples
     --------
@@ -798,8 +859,8 @@ class SpecSearch(_Certified):
     >>> model = examples.stabilization_example(0.0, 1.0)
     >>> res = tsf.search.largest_decay_rate(model, "quadratic", bracket=(0.0, 4.0),
     ...                                     rtol=0.05)
-    >>> res.status, res.certified, bool(res.best < res.limit)
-    ('bracketed', True, True)
+    >>> res.status, res.certified, bool(res.best < res.limit), res.wide
+    ('bracketed', True, True, False)
     """
 
     method: str
@@ -814,14 +875,18 @@ class SpecSearch(_Certified):
     solve_time: float
     wall_time: float
     check_time: float = 0.0
+    wide: bool = False
+    note: str = ""
 
 
 def _spec_search(model: Any, method: str, spec: str, alpha: Any, phi: Any,
                  make: Callable[[float], dict], lo: float, hi: float,
                  split: Callable[[float, float], float],
                  narrow: Callable[[float, float], bool],
-                 value: Callable[[float], float], fixed: dict) -> SpecSearch:
-    """A certified bisection of one specification (feasible at ``lo``, not at ``hi``)."""
+                 value: Callable[[float], float], fixed: dict,
+                 measure: Callable[[float, float], str]) -> SpecSearch:
+    """A certified bisection of one specification (feasible at ``lo``, not at ``hi``);
+    ``measure(best, limit)`` says how a wide bracket exceeds the tolerance."""
     local = _methods.get(method, _specs.SPEC_METHODS).local
     model = check_model(model)
     if method != "quadratic":
@@ -838,23 +903,32 @@ def _spec_search(model: Any, method: str, spec: str, alpha: Any, phi: Any,
 
     def design(x: float) -> Design:
         nonlocal solve_time
-        if local:
-            d = design_local(model, alpha=alpha, phi=phi, derivative_gain=method == "local",
-                             **fixed, **make(x))
-        else:
-            d = designs.design_method(method, model, alpha=alpha, phi=phi, **fixed,
-                                      **make(x))
+        with warnings.catch_warnings():  # said once, of the best design (below)
+            warnings.filterwarnings("ignore", EXTREME_GAINS, UserWarning)
+            if local:
+                d = design_local(model, alpha=alpha, phi=phi,
+                                 derivative_gain=method == "local", **fixed, **make(x))
+            else:
+                d = designs.design_method(method, model, alpha=alpha, phi=phi, **fixed,
+                                          **make(x))
         solve_time += d.solve_time if np.isfinite(d.solve_time) else 0.0
         return d
 
     res = certified_bisection(design, lo, hi, split=split, narrow=narrow)
+    if res.design is not None:  # the gains the best specification bought, if extreme
+        warn_if_extreme_gains(res.design, stacklevel=4)
     t_check = time.perf_counter()
     certified = res.design is not None and bool(check_decrease(res.design).ok)
     t_check = time.perf_counter() - t_check
     best = value(res.lo) if np.isfinite(res.lo) else float("nan")
     limit = value(res.hi) if np.isfinite(res.hi) else float("nan")
+    note = ""
+    if res.wide:
+        note = _wide_note(spec, min(best, limit), max(best, limit), measure(best, limit),
+                          res.inside)
     return SpecSearch(method, spec, best, limit, res.status, res.design, certified, res.n,
-                      res.undecided, solve_time, time.perf_counter() - start, t_check)
+                      res.undecided, solve_time, time.perf_counter() - start, t_check,
+                      res.wide, note)
 
 
 def _bracket(name: str, bracket: Any, low: float) -> tuple[float, float]:
@@ -872,7 +946,8 @@ def largest_decay_rate(model: TSModel, method: str, *, alpha: float | None = Non
     """The largest decay rate ``beta`` (``Vdot <= -2 beta V``) certified for a method.
 
     Certified bisection on ``beta`` inside ``bracket`` (as :func:`largest_phi`), until
-    ``limit - best <= max(atol, rtol * limit)``: the feasible rates form an interval
+    ``limit - best <= max(atol, rtol * limit)`` (wider only with undecided designs
+    between them: ``SpecSearch.wide``): the feasible rates form an interval
     from 0 (a solution for ``beta`` solves every smaller one, since ``2 beta T_i`` or
     ``2 beta X`` is positive definite). Every design re-solves one compiled problem
     (``2 beta`` is a parameter).
@@ -924,10 +999,15 @@ def largest_decay_rate(model: TSModel, method: str, *, alpha: float | None = Non
     rtol, atol = positive_scalar("rtol", rtol), positive_scalar("atol", atol)
     if "decay_rate" in specs:
         raise TypeError("largest_decay_rate searches decay_rate: do not pass it")
+
+    def measure(best: float, limit: float) -> str:
+        width_s, asked_s = comparable(limit - best, max(atol, rtol * limit))
+        return f"limit - best = {width_s} > max(atol, rtol * limit) = {asked_s}"
+
     return _spec_search(model, method, "decay_rate", alpha, phi,
                         lambda b: {"decay_rate": b}, lo, hi,
                         lambda x, y: 0.5 * (x + y),
-                        lambda x, y: y - x <= max(atol, rtol * y), float, specs)
+                        lambda x, y: y - x <= max(atol, rtol * y), float, specs, measure)
 
 
 def _smallest(model: Any, method: str, spec: str, alpha: Any, phi: Any, bracket: Any,
@@ -938,10 +1018,15 @@ def _smallest(model: Any, method: str, spec: str, alpha: Any, phi: Any, bracket:
         raise ValueError(f"bracket must be (low, high) with 0 < low < high, got {bracket!r}")
     rtol = positive_scalar("rtol", rtol)
     step = float(np.log1p(rtol))
+
+    def measure(best: float, limit: float) -> str:
+        excess_s, rtol_s = comparable(best / limit - 1, rtol)
+        return f"best / limit - 1 = {excess_s} > rtol = {rtol_s}"
+
     return _spec_search(model, method, spec, alpha, phi,
                         lambda v: make(float(np.exp(-v))), -np.log(hi), -np.log(lo),
                         lambda x, y: 0.5 * (x + y), lambda x, y: y - x <= step,
-                        lambda v: float(np.exp(-v)), fixed)
+                        lambda v: float(np.exp(-v)), fixed, measure)
 
 
 def smallest_input_bound(model: TSModel, method: str, X0: Any, *,
@@ -951,7 +1036,8 @@ def smallest_input_bound(model: TSModel, method: str, X0: Any, *,
     """The smallest ``u_max`` certified for ``input_bound=(u_max, X0)``.
 
     Certified bisection on ``log u_max`` inside ``bracket`` until the bracket's ratio is
-    at most ``1 + rtol`` (a solution for ``u_max`` solves every larger bound).
+    at most ``1 + rtol`` (a solution for ``u_max`` solves every larger bound); undecided
+    designs inside it can leave it wider (``SpecSearch.wide`` and ``note``).
 
     Parameters
     ----------

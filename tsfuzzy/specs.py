@@ -61,21 +61,101 @@ premise variable can keep ``Omega`` inside it).
 from __future__ import annotations
 
 import dataclasses
+import inspect
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import methods as _methods
 from ._validation import positive_scalar, real_array
 from .lmis import BlockLabel, VariableSpec
 
-__all__ = ["SPEC_METHODS", "Hull", "Specs", "level", "parse", "with_specs"]
+__all__ = ["KEYWORDS", "SPEC_METHODS", "Hull", "Specs", "level", "parse", "spec_keywords",
+           "with_specs"]
 
-#: The methods that take the specifications: the global ones and Theorem 3's.
-SPEC_METHODS: tuple[str, ...] = _methods.REGION_METHODS + tuple(
-    name for name, m in _methods.METHODS.items() if m.local)
+#: The methods of the book that take the specifications: the global ones and Theorem
+#: 3's (a registered method says so with ``Method.takes_specs``).
+SPEC_METHODS: tuple[str, ...] = tuple(name for name, m in _methods.METHODS.items()
+                                      if m.takes_specs)
+
+#: The specification keywords of every design, declared once: name -> its documentation
+#: (numpydoc, as it appears under Parameters). :func:`spec_keywords` adds them to a
+#: design's signature and documentation, and :func:`parse` reads them.
+KEYWORDS: dict[str, str] = {
+    "decay_rate": """decay_rate : float, optional
+        ``beta >= 0``: ``Vdot <= -2 beta V`` along the TS closed loop, so
+        ``||x(t)|| <= sqrt(p_max / p_min) exp(-beta t) ||x(0)||`` (``p_max``, ``p_min``
+        the extreme eigenvalues over the ``P_k``). On the plant it holds while the
+        state stays in the model's region (and, for the fuzzy Lyapunov designs, while
+        ``hdot`` stays in the assumed bounds).""",
+    "input_bound": """input_bound : (u_max, X0), optional
+        ``||u(t)|| <= u_max`` for every ``t >= 0`` from every initial state of the set
+        ``X0``: an ``(n, n)`` positive definite matrix (the ellipsoid
+        ``x' X0^{-1} x <= 1``) or a :class:`tsfuzzy.specs.Hull` of states. The bound is
+        proved on the invariant level set ``Omega = {V <= 1/s}`` that holds the set
+        (``tsfuzzy.specs.level``); for the fuzzy Lyapunov designs on the union of the
+        ellipses ``x' P_k x <= 1/s`` for initial states in their intersection (see
+        :mod:`tsfuzzy.specs`). The same conditions of validity as ``decay_rate``.""",
+    "output_bound": """output_bound : (C, y_max) or (C, y_max, X0), optional
+        ``||C x(t)|| <= y_max`` on the same level set (``C`` of shape ``(q, n)``), or,
+        with ``y_max`` a vector of ``q`` numbers, ``|(C x(t))_i| <= y_max_i`` for each
+        output (``C = I`` and ``y_max = xbar`` keep ``Omega`` in the box
+        ``|x_k| <= xbar_k``); with ``C`` selecting the premise variables it keeps
+        ``Omega`` inside the model's region. Without ``X0`` the initial set of
+        ``input_bound`` is used.""",
+    "gain_bound": """gain_bound : float or (k_K, k_L), optional
+        Spectral-norm bounds ``||K_j|| <= k_K`` (and ``||L_k|| <= k_L`` for the law with
+        ``L``; one number bounds both), through ``||K_j|| <= ||M_j|| ||X^{-1}||``
+        (quadratic) or ``||S_j|| ||R^{-1}||`` (fuzzy Lyapunov): sufficient, not exact.
+        Every specification is posed as LMI blocks of the same family as the stability
+        blocks and certified with them; an impossible one gives an ``"infeasible"``
+        or ``"undecided"`` verdict, never an exception.""",
+}
+
+#: Where :func:`spec_keywords` puts the keywords' documentation in a docstring.
+DOC_PLACEHOLDER = "    specification keywords\n"
+
+
+def spec_keywords(func: Callable) -> Callable:
+    """Give a design the specification keywords of :data:`KEYWORDS`, declared once.
+
+    The design is written with ``**specifications`` last and passes them to
+    :func:`parse` (which refuses an unknown keyword with a ``TypeError``); this
+    decorator shows them in its signature, keyword-only with default None, and puts
+    their documentation where its docstring says ``specification keywords``.
+
+    Parameters
+    ----------
+    func : callable
+        A design ``func(model, *, ..., **specifications)``.
+
+    Returns
+    -------
+    callable
+        ``func`` itself, with ``__signature__`` and ``__doc__`` set.
+
+    Examples
+    --------
+    >>> import inspect
+    >>> import tsfuzzy as tsf
+    >>> list(inspect.signature(tsf.design_quadratic).parameters)[-4:]
+    ['decay_rate', 'input_bound', 'output_bound', 'gain_bound']
+    """
+    sig = inspect.signature(func)
+    params = list(sig.parameters.values())
+    if not params or params[-1].kind is not inspect.Parameter.VAR_KEYWORD:
+        raise TypeError(f"{func.__name__} must take **specifications last")
+    params = params[:-1] + [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY,
+                                              default=None) for name in KEYWORDS]
+    func.__signature__ = sig.replace(parameters=params)
+    if func.__doc__ and DOC_PLACEHOLDER in func.__doc__:
+        func.__doc__ = func.__doc__.replace(
+            DOC_PLACEHOLDER, "    " + "\n    ".join(KEYWORDS.values()) + "\n")
+    return func
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,9 +177,65 @@ class Hull:
     >>> import tsfuzzy as tsf
     >>> tsf.specs.Hull([[1.4, 0.0]]).points.shape
     (1, 2)
+    >>> tsf.specs.Hull.box([1.0, 2.0]).points   # the box |x_1| <= 1, |x_2| <= 2
+    array([[ 1.,  2.],
+           [ 1., -2.]])
     """
 
     points: np.ndarray
+
+    @classmethod
+    def box(cls, lo: ArrayLike, hi: ArrayLike | None = None) -> Hull:
+        """The box of initial states ``lo <= x <= hi``, or ``|x_k| <= lo_k``, as a hull.
+
+        The hull of a box's corners is the box. For the symmetric box ``|x_k| <= xbar_k``
+        the ``2^(n-1)`` corners with a positive first coordinate suffice (the hull
+        holds every point's mirror image ``-x0``); a box ``[lo, hi]`` gives all ``2^n``.
+
+        Parameters
+        ----------
+        lo : (n,) array_like
+            Half-widths ``xbar > 0`` (with ``hi`` omitted), or the lower corner.
+        hi : (n,) array_like, optional
+            The upper corner (``lo < hi`` in every coordinate).
+
+        Returns
+        -------
+        Hull
+
+        Raises
+        ------
+        ValueError
+            Half-widths that are not > 0, corners with ``lo >= hi``, or more than 16
+            states (65536 corners).
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> tsf.specs.Hull.box([1.0, 1.0, 0.5, 1.0]).points.shape   # ball and beam
+        (8, 4)
+        >>> tsf.specs.Hull.box([0.0, -1.0], [1.0, 1.0]).points.shape
+        (4, 2)
+        """
+        lo = real_array("lo", lo)
+        if lo.ndim != 1 or lo.size == 0 or lo.size > 16:
+            raise ValueError(f"lo must be a vector of 1 to 16 coordinates, got shape "
+                             f"{lo.shape}")
+        n = lo.size
+        if hi is None:
+            if not np.all(lo > 0):
+                raise ValueError(f"the half-widths of the box must be > 0, got {lo}")
+            signs = np.array(list(itertools.product((1.0, -1.0), repeat=n - 1)))
+            signs = np.hstack([np.ones((len(signs), 1)), signs]) if n > 1 else np.ones((1, 1))
+            return cls(signs * lo)
+        hi = real_array("hi", hi)
+        if hi.shape != lo.shape:
+            raise ValueError(f"hi must have the shape of lo {lo.shape}, got {hi.shape}")
+        if not np.all(lo < hi):
+            raise ValueError(f"the box needs lo < hi in every coordinate, got lo = {lo}, "
+                             f"hi = {hi}")
+        pick = np.array(list(itertools.product((0, 1), repeat=n)), dtype=bool)
+        return cls(np.where(pick, hi, lo))
 
     def __post_init__(self) -> None:
         pts = real_array("Hull points", self.points)
@@ -123,8 +259,9 @@ class Specs:
         Bound on ``||u||`` on the invariant level set ``Omega``.
     C : (q, n) ndarray or None
         Output matrix of the output bound.
-    y_max : float or None
-        Bound on ``||C x||`` on ``Omega``.
+    y_max : float, (q,) ndarray or None
+        Bound on ``||C x||`` on ``Omega`` (a number), or on each output,
+        ``|(C x)_i| <= y_max_i`` (a vector).
     initial : tuple of (n, n) ndarray
         The matrices ``X0`` of the initial set (one ellipsoid, or ``x0 x0'`` per hull
         point); empty without input or output bound.
@@ -145,7 +282,7 @@ class Specs:
     decay_rate: float | None = None
     u_max: float | None = None
     C: np.ndarray | None = None
-    y_max: float | None = None
+    y_max: float | np.ndarray | None = None
     initial: tuple = ()
     gain_K: float | None = None
     gain_L: float | None = None
@@ -181,7 +318,8 @@ class Specs:
     def structure(self) -> tuple:
         """What the compiled problem's shape depends on (part of its cache key)."""
         q = None if self.C is None else self.C.shape[0]
-        return ("specs", self.decay_rate is not None, self.u_max is not None, q,
+        per_output = self.y_max is not None and np.ndim(self.y_max) == 1
+        return ("specs", self.decay_rate is not None, self.u_max is not None, q, per_output,
                 len(self.initial), self.gain_K is not None, self.gain_L is not None)
 
 
@@ -214,9 +352,8 @@ def _pair(name: str, value: Any, length: int) -> tuple:
     return tuple(value)
 
 
-def parse(model: Any, *, decay_rate: Any = None, input_bound: Any = None,
-          output_bound: Any = None, gain_bound: Any = None,
-          derivative_gain: bool = False) -> Specs | None:
+def parse(model: Any, *, derivative_gain: bool = False, **specifications: Any
+          ) -> Specs | None:
     """Validate the specification keywords of a design.
 
     Parameters
@@ -236,6 +373,8 @@ def parse(model: Any, *, decay_rate: Any = None, input_bound: Any = None,
         number bounds both when the law has the derivative gain.
     derivative_gain : bool, optional
         Whether the law has ``L`` (a ``k_L`` is refused otherwise).
+    **specifications
+        The keywords of :data:`KEYWORDS` (any other raises ``TypeError``).
 
     Returns
     -------
@@ -262,6 +401,12 @@ def parse(model: Any, *, decay_rate: Any = None, input_bound: Any = None,
     >>> tsf.specs.parse(model) is None
     True
     """
+    unknown = sorted(set(specifications) - set(KEYWORDS))
+    if unknown:
+        raise TypeError(f"unexpected keyword argument(s) {unknown}; the specification "
+                        f"keywords are {list(KEYWORDS)}")
+    decay_rate, input_bound, output_bound, gain_bound = (
+        specifications.get(name) for name in KEYWORDS)
     n = model.n
     if all(v is None for v in (decay_rate, input_bound, output_bound, gain_bound)):
         return None
@@ -287,7 +432,15 @@ def parse(model: Any, *, decay_rate: Any = None, input_bound: Any = None,
         if C.ndim != 2 or C.shape[1] != n or C.shape[0] == 0:
             raise ValueError(f"output_bound C must have shape (q, {n}), got shape "
                              f"{np.shape(output_bound[0])}")
-        y_max = positive_scalar("output_bound y_max", output_bound[1])
+        y_arr = real_array("output_bound y_max", output_bound[1])
+        if y_arr.ndim == 0:
+            y_max = positive_scalar("output_bound y_max", output_bound[1])
+        elif y_arr.shape == (C.shape[0],) and np.all(y_arr > 0):
+            y_max = y_arr.copy()
+        else:
+            raise ValueError(f"output_bound y_max must be a number > 0 (a bound on ||C x||)"
+                             f" or {C.shape[0]} numbers > 0 (|(C x)_i| <= y_max_i), got "
+                             f"{output_bound[1]!r}")
         if len(output_bound) == 3:
             initial += _initial_set("output_bound X0", output_bound[2], n)
         elif not initial:
@@ -409,7 +562,15 @@ def _spec_blocks(V: dict, data: dict, bmat: Callable, specs: Specs, flf: bool,
                             f"input[{j},{k}]" if flf else f"input[{j}]")
                     out.append((_lab(text, (j, k, ell)),
                                 -bmat([[top, W.T], [W, data["u2"] * sI]])))
-    if specs.y_max is not None:
+    if specs.y_max is not None and np.ndim(specs.y_max) == 1:  # |(C x)_i| <= y_max_i
+        for i in range(specs.y_max.shape[0]):
+            sI = data["y2"][i] * V["s"]
+            CR = data["C"][i:i + 1] @ (V["R"] if flf else V["X"])
+            for k in range(r) if flf else range(1):
+                top = V["T"][k] if flf else V["X"]
+                out.append((_lab(f"output[{i},{k}]" if flf else f"output[{i}]", (i, k)),
+                            -bmat([[top, CR.T], [CR, sI]])))
+    elif specs.y_max is not None:
         sI = data["y2"] * _times_eye(V["s"], data["C"].shape[0])
         CR = data["C"] @ (V["R"] if flf else V["X"])
         for k in range(r) if flf else range(1):
@@ -466,10 +627,10 @@ def with_specs(method: _methods.Method, specs: Specs | None) -> _methods.Method:
     """
     if specs is None:
         return method
-    if method.name not in SPEC_METHODS:
-        raise ValueError(f"specifications apply to the methods {SPEC_METHODS}, not "
-                         f"{method.name!r}")
-    flf = method.name != "quadratic"
+    if not method.takes_specs:
+        raise ValueError(f"specifications apply to the methods that take them "
+                         f"({SPEC_METHODS} of the book's), not {method.name!r}")
+    flf = method.bound != "none"  # a fuzzy Lyapunov function (T, R, S, U), else X, M
     family = method.strict[0]
     base_vars, base_blocks = method.variables, method.blocks
 
@@ -493,4 +654,9 @@ def with_specs(method: _methods.Method, specs: Specs | None) -> _methods.Method:
             own.append((_lab("level:s>=1"), -(V["s"] - np.eye(1))))
         return {**fams, family: own}
 
-    return dataclasses.replace(method, variables=variables, blocks=blocks)
+    # the specification's numbers are parameters of the bounded form (a search over one
+    # re-solves one problem); in the log det form every datum is a constant
+    parameters = method.parameters + (tuple(specs.data()) if method.objective == "bounded"
+                                      else ())
+    return dataclasses.replace(method, variables=variables, blocks=blocks,
+                               parameters=parameters)

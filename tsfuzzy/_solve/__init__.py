@@ -27,6 +27,14 @@ One idea per module, the data flowing one way:
 ``expressions``     a user's LMIs (cvxpy expressions) as blocks of coefficients
 ==================  =================================================================
 
+:func:`pose` is the one entry of every design, Theorem 3 and ``certify_lmis``
+included: it reads from the condition (a :class:`~tsfuzzy.methods.Method`) what to pose
+(its inputs, parameters, structure, zero patterns, objective and scaled families), adds
+the specifications (:func:`tsfuzzy.specs.with_specs`), parses the options for the
+condition's form, and solves and certifies; a system of blocks given by its
+coefficients goes the same way to ``certify_coefficients``. No design spells the solve
+layer's parameter names or structure keys.
+
 Any system of blocks given by its coefficients (the LMIs of
 :func:`tsfuzzy.certify_lmis`) is solved and decided by ``certify_coefficients``: the
 direct path's bounded form of the same coefficients, Clarabel with the direct path's
@@ -56,13 +64,17 @@ from __future__ import annotations
 import os
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from .._certify import accept, exact_dependencies, farkas, infeasible_message, primal
 from .._coefficients import Coefficients
 from .._outcomes import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
+from .._validation import comparable
 from ..lmis import BlockLabel
+from ..methods import Method
+from ..specs import with_specs
 from .cache import CacheInfo, LRUCache
 from .clarabel import EARLY_STOP_RES, STOPPED_EARLY, early_stop_rule, run_clarabel
 from .direct import DIRECT_MIN_ENTRIES, bounded_form, solve_bounded
@@ -103,6 +115,7 @@ __all__ = [
     "clear_cache",
     "compiled",
     "early_stop_rule",
+    "pose",
     "run_clarabel",
     "set_cache_limits",
     "solve_and_certify",
@@ -112,8 +125,8 @@ __all__ = [
 
 #: The cache of compiled problems holds at most this many entries ...
 CACHE_SIZE = 64
-#: ... and at most this many bytes (:func:`tsfuzzy._solve.cache.nbytes` of its
-#: entries), unless the environment variable ``TSFUZZY_PROBLEM_CACHE_MB`` gives another
+#: ... and at most this many bytes (the sizes its entries report,
+#: :meth:`Compiled.nbytes`), unless the environment variable ``TSFUZZY_PROBLEM_CACHE_MB`` gives another
 #: budget in MiB when tsfuzzy is imported (a Dask worker inherits it from the process
 #: that starts the cluster); :func:`tsfuzzy.set_problem_cache_limits` changes both.
 #: 256 MiB holds every structure of several study sizes: the largest entries of the
@@ -329,9 +342,10 @@ def accept_coefficients(coef: Coefficients, top: np.ndarray, *, margin_tol: floa
             return True, margin, "", block_margins
         worst = coef.labels[int(np.argmax(top))]
         quoted = f" with solver status {status}" if status is not None else ""
+        margin_s, tol_s = comparable(margin, tol)
         return False, margin, (f"not certified feasible: the largest LMI eigenvalue is "
-                               f"{margin:.3g} (block {worst}){quoted}; the non-strict "
-                               f"blocks need <= tol = {tol:g}"), block_margins
+                               f"{margin_s} (block {worst}){quoted}; the non-strict "
+                               f"blocks need <= tol = {tol_s}"), block_margins
     keyed = {BlockLabel("F", (k,), str(lab),
                         group=None if strict[k] else LOOSE_FAMILY): float(v)
              for k, (lab, v) in enumerate(zip(coef.labels, top, strict=True))}
@@ -402,3 +416,72 @@ def _coefficient_run(coef: Coefficients, options: SolveOptions, rho: float | Non
     if ok:
         out.verdict = FEASIBLE
     return out, duals
+
+
+# -- the one entry of every design ------------------------------------------------------
+
+def pose(condition: Method | Coefficients, sizes: tuple[int, int, int] | None = None,
+         data: dict | None = None, *, specs: Any = None, solver: Any = None,
+         solver_options: Any = None, margin_tol: float, tol: float = 0.0,
+         eps: float = 0.0, cache: bool = True) -> Outcome:
+    """Pose a condition, solve it and certify the answer: every design's one path.
+
+    Parameters
+    ----------
+    condition : Method or Coefficients
+        A condition of the registry (:mod:`tsfuzzy.methods`, the book's or one
+        registered), posed at ``sizes`` with ``data``; or a system of blocks given by
+        its coefficients (:func:`tsfuzzy.certify_lmis`), solved with Clarabel in the
+        bounded form on the direct path.
+    sizes : (r, n, m), optional
+        Rules, states and inputs (a method only).
+    data : dict, optional
+        The model data (:func:`tsfuzzy.methods.model_data`) and every entry of the
+        method's ``inputs`` (a method only).
+    specs : Specs, optional
+        Design specifications (:func:`tsfuzzy.specs.parse`), added to the method's
+        blocks and certified with them.
+    solver, solver_options : optional
+        As the designs take them (:meth:`SolveOptions.parse`), for the condition's form.
+    margin_tol, tol : float
+        The acceptance rule's margins (:func:`tsfuzzy._certify.accept`).
+    eps : float, optional
+        The margin of the strict families in the log det form.
+    cache : bool, optional
+        Keep the compiled problem for the next design of the same structure.
+
+    Returns
+    -------
+    Outcome
+
+    Raises
+    ------
+    ValueError
+        If an input of the method is missing from ``data``, or the options do not fit
+        the form.
+    """
+    if isinstance(condition, Coefficients):
+        options = SolveOptions.parse(solver, solver_options)
+        if options.path not in ("auto", "direct"):
+            raise ValueError(f"solver_options 'path' must be 'auto' or 'direct' for "
+                             f"certify_lmis (the blocks are assembled with numpy), got "
+                             f"{options.path!r}")
+        return certify_coefficients(condition, options, margin_tol=margin_tol, tol=tol)
+    if sizes is None or data is None:
+        raise ValueError("a method is posed at sizes (r, n, m) with its data")
+    missing = [name for name in condition.inputs if data.get(name) is None]
+    if missing:
+        raise ValueError(f"the method {condition.name!r} needs {missing}")
+    data = condition.derive(data)
+    method = with_specs(condition, specs)
+    if specs is not None:
+        data = {**data, **specs.data()}
+    options = SolveOptions.parse(solver, solver_options, objective=method.objective)
+    structure = tuple(method.structure(data)) + (() if specs is None else specs.structure())
+    r, n, m = sizes
+    form = Formulation(method, r, n, m, data, method.parameters, structure,
+                       objective=method.objective, eps=eps,
+                       svec=method.objective == "bounded" and options.solver == CLARABEL,
+                       cache=cache, scale_corners=method.scale_corners,
+                       pattern_only=method.pattern_only)
+    return solve_and_certify(form, options, margin_tol=margin_tol, tol=tol)

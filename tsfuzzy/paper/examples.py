@@ -36,10 +36,13 @@ from ..plants import Plant
 from ..sector import SectorModel, sector_model
 
 __all__ = [
+    "BALL_B",
+    "BALL_G",
     "PLANT_SCALES",
     "PLANT_TERMS",
     "LocalExample",
     "PlantExample",
+    "ball_and_beam",
     "doa_example",
     "doa_gradients",
     "doa_memberships",
@@ -267,7 +270,8 @@ def doa_gradients(X: ArrayLike) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PlantExample:
-    """A plant with its TS models, from :func:`inverted_pendulum` or :func:`double_well`.
+    """A plant with its TS models, from :func:`inverted_pendulum`, :func:`double_well` or
+    :func:`ball_and_beam`.
 
     Attributes
     ----------
@@ -533,6 +537,86 @@ def double_well(half_width: float = 1.5, damping: float = 1.0,
     x0 = 0.9 * w * np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
     return PlantExample(plant=plant, sector=sector, approximation=None, initial_states=x0,
                         parameters={"half_width": w, "damping": c1, "cubic_damping": c3})
+
+
+#: The ball and beam's constants: gravity, and ``1 / (1 + J / (m R^2))`` for a solid
+#: ball (``J = 2/5 m R^2``).
+BALL_G, BALL_B = 9.81, 1.0 / 1.4
+
+
+def _ball_sinc_gradient(x: np.ndarray) -> np.ndarray:
+    # grad of sin(theta) / theta: (theta cos theta - sin theta) / theta^2, -theta / 3 near 0
+    t = x[2]
+    safe = np.where(np.abs(t) < 1e-6, 1.0, t)
+    d = np.where(np.abs(t) < 1e-6, -t / 3.0,
+                 (safe * np.cos(safe) - np.sin(safe)) / safe ** 2)
+    return np.array([0.0 * t, 0.0 * t, d, 0.0 * t])
+
+
+def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0), *,
+                  vectorized: bool = True) -> PlantExample:
+    """A ball and beam (4 states, 2 premises) and its exact four-rule sector model.
+
+    ``x = (r, rdot, theta, thetadot)``, ``rddot = b (r thetadot^2 - g sin theta)`` with
+    ``b = 1 / (1 + J / (m R^2)) = 1 / 1.4`` (a solid ball), ``thetaddot = u``. The
+    premises ``z1 = sin(theta) / theta`` (``np.sinc``, defined at 0) and
+    ``z2 = thetadot^2`` give ``A(z)`` with ``b z2`` and ``-b g z1`` in its second row,
+    ``B = e4``; exact on the box ``|x_k| <= half_widths_k``.
+
+    Parameters
+    ----------
+    half_widths : (4,) array_like, optional
+        The region (> 0).
+    vectorized : bool, optional
+        The plant's ``f`` and ``g`` broadcast over states (``Plant.affine(...,
+        vectorized=True)``), for :func:`tsfuzzy.ensemble.simulate_batch`.
+
+    Returns
+    -------
+    PlantExample
+        With ``approximation`` None; ``initial_states`` the eight corners of half the
+        region with ``r > 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tsfuzzy.paper import examples
+    >>> ex = examples.ball_and_beam()
+    >>> ex.sector.model.r, ex.plant
+    (4, Plant('ball and beam', n=4, m=1, input-affine: yes, vectorized: yes))
+    >>> x, u = np.array([0.3, -0.2, 0.4, 0.5]), np.array([0.7])
+    >>> bool(np.allclose(ex.sector.model.dynamics(x, u), ex.plant.field(x, u)))
+    True
+    """
+    xbar = real_array("half_widths", half_widths)
+    if xbar.shape != (4,) or not np.all(xbar > 0):
+        raise ValueError(f"half_widths must be 4 numbers > 0, got {half_widths!r}")
+    g, b = BALL_G, BALL_B
+
+    def drift(x: np.ndarray) -> np.ndarray:
+        return np.array([x[1], b * (x[0] * x[3] ** 2 - g * np.sin(x[2])), x[3], 0.0 * x[3]])
+
+    def input_matrix(x: np.ndarray) -> np.ndarray:
+        zero = 0.0 * x[0]
+        return np.array([[zero], [zero], [zero], [zero + 1.0]])
+
+    plant = Plant.affine(drift, input_matrix, 4, 1, name="ball and beam",
+                         vectorized=vectorized)
+
+    def A_of_z(z: np.ndarray) -> np.ndarray:
+        return np.array([[0.0, 1.0, 0.0, 0.0], [b * z[1], 0.0, -b * g * z[0], 0.0],
+                         [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
+
+    sector = sector_model(
+        A_of_z, np.array([[0.0], [0.0], [0.0], [1.0]]),
+        [lambda x: np.sinc(x[2] / np.pi), lambda x: x[3] ** 2],
+        [_ball_sinc_gradient,
+         lambda x: np.array([0.0 * x[3], 0.0 * x[3], 0.0 * x[3], 2.0 * x[3]])],
+        xbar)
+    signs = np.array([[1.0, *rest] for rest in itertools.product((1.0, -1.0), repeat=3)])
+    return PlantExample(plant=plant, sector=sector, approximation=None,
+                        initial_states=0.5 * signs * xbar,
+                        parameters={"g": g, "b": b, "half_widths": xbar.copy()})
 
 
 def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> np.ndarray:

@@ -315,14 +315,12 @@ def common_ellipse(P: ArrayLike) -> tuple[np.ndarray, float]:
         raise ValueError("P must be positive definite")
     r, n = P.shape[:2]
     inv = [0.5 * (np.linalg.inv(Pi) + np.linalg.inv(Pi).T) for Pi in P]
-    # through the solve layer (Clarabel with its own default step, cvxpy path); a solver
-    # failure is a result: no ellipse
-    form = _solve.Formulation(_methods.get("common-ellipse"), r, n, 0, {"P_inv": inv}, (),
-                              (), objective="logdet", cache=False)
-    options = _solve.SolveOptions.parse(None, {"max_step_fraction": 0.99},
-                                        objective="logdet")
-    # certified with numpy: H > 0 and H <= P_i^{-1} (to 1e-7) for every rule
-    out = _solve.solve_and_certify(form, options, margin_tol=0.0, tol=1e-7)
+    # through the one path of every design (Clarabel with its own default step, cvxpy
+    # path); a solver failure is a result: no ellipse. Certified with numpy: H > 0 and
+    # H <= P_i^{-1} (to 1e-7) for every rule
+    out = _solve.pose(_methods.get("common-ellipse"), (r, n, 0), {"P_inv": inv},
+                      solver_options={"max_step_fraction": 0.99}, margin_tol=0.0,
+                      tol=1e-7, cache=False)
     if not out.feasible:
         return np.full((n, n), np.nan), float("nan")
     H = out.values["H"]
