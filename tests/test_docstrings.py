@@ -33,7 +33,7 @@ MODULES = sorted(
     ["tsfuzzy", "tsfuzzy.paper"]
     + [f"tsfuzzy.{info.name}" for info in pkgutil.iter_modules(tsfuzzy.__path__)
        if not info.ispkg]
-    + [f"tsfuzzy.paper.{info.name}" for info in pkgutil.iter_modules(tsfuzzy.paper.__path__)]
+    + [info.name for info in pkgutil.walk_packages(tsfuzzy.paper.__path__, "tsfuzzy.paper.")]
 )
 PUBLIC_MODULES = [m for m in MODULES if not m.rsplit(".", 1)[-1].startswith("_")]
 
@@ -120,7 +120,9 @@ def test_every_public_module_is_checked():
                                       "local", "certificates", "simulation",
                                       "plant_simulation", "doa", "checks", "ensemble",
                                       "regions", "search", "plots", "paper.examples",
-                                      "paper.readings", "paper.study", "paper.verdicts")
+                                      "paper.readings", "paper.study", "paper.verdicts",
+                                      "paper.study.config", "paper.study.table",
+                                      "paper.study.runner", "paper.study.stats")
             } <= set(PUBLIC_MODULES)
     assert len(PUBLIC) >= 50
 

@@ -132,7 +132,9 @@ def test_the_graph_is_read():
     assert "models" in GRAPH["designs"] and "_solve" in GRAPH["designs"]
     assert "_certify" in GRAPH["_solve"] and "_outcomes" in GRAPH["_solve"]
     assert "_solve.cache" in GRAPH["_solve"] and "simulation" in GRAPH["plant_simulation"]
-    assert "paper.examples" in GRAPH["paper.study"] and "designs" in GRAPH["paper.study"]
+    assert "paper.examples" in GRAPH["paper.study.runner"]
+    assert "designs" in GRAPH["paper.study.runner"]
+    assert "paper.study.config" in GRAPH["paper.study"]
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

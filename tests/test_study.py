@@ -96,7 +96,7 @@ def test_default_config_is_the_issue_study():
 def test_tasks_are_grouped_by_size_the_largest_first():
     cfg = StudyConfig(models_per_size=5)
     tasks = cfg.tasks()[::-1]  # any order
-    groups = study._groups(tasks)
+    groups = study.runner._groups(tasks)
     # every task exactly once, one group per size, each group one size only
     assert sorted(t for g in groups for t in g) == sorted(tasks)
     assert len(groups) == len(cfg.sizes)
@@ -105,7 +105,7 @@ def test_tasks_are_grouped_by_size_the_largest_first():
     # a group's tasks keep their order; a smaller group of a large size goes later
     assert [t[0] for t in groups[0]] == [4, 3, 2, 1, 0]
     part = [t for t in tasks if t[1:] != (4, 4, 2) or t[0] == 0]
-    order = [g[0][1:] for g in study._groups(part)]
+    order = [g[0][1:] for g in study.runner._groups(part)]
     assert order.index((4, 4, 1)) < order.index((4, 4, 2)) < order.index((2, 2, 1))
 
 

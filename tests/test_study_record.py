@@ -68,7 +68,7 @@ def table(population):
 
 
 def test_the_table_has_the_schema(table, record, config, population):
-    with study._open(STUDIES / POPULATIONS[population][0], "r") as f:
+    with study.table._open(STUDIES / POPULATIONS[population][0], "r") as f:
         header = f.readline().strip().split(",")
     assert header == list(study.COLUMNS)
     assert record.get("population", "random") == config.population == population
