@@ -23,10 +23,11 @@ horizon, so that each runs the full 20 s), inside the region as the box, in four
 * ``vectorized plant``: the same plant written to broadcast over states and declared
   so (``vectorized=True``: checked once, then one call of ``f`` and one of ``g`` per
   stage), with the model's own memberships (``TSModel.memberships_many``, which
-  compares its answer with the pointwise evaluation at three states on every call);
-* ``vectorized plant and sector functions``: also the sector model's vectorised
-  ``memberships_many`` and ``gradients_many`` (``membership=``, ``gradient=``),
-  checked once against the model's pointwise functions (the target: at most 5 s).
+  compares its answer with the pointwise evaluation at three states the first time
+  only, as the sector model's premises do: the default, the target at most 5 s);
+* ``vectorized plant and sector functions``: the sector model's ``memberships_many``
+  and ``gradients_many`` passed instead (``membership=``, ``gradient=``), which check
+  their premises against the pointwise values at every call.
 
 Each is timed (wall and CPU time of the process) once per design. For Theorem 2 the
 script also times where a run's time goes (timers around the memberships, their
@@ -179,7 +180,7 @@ def report(res: dict) -> None:
           f"dt = {res['dt']:g}, through tsfuzzy.ensemble.simulate_batch")
     print(f"{'design':<14} {'way':<38} {'wall [s]':>8} {'CPU [s]':>8}  status counts")
     for r in res["runs"]:
-        mark = "  <= target" if (r["way"] == WAYS[3]
+        mark = "  <= target" if (r["way"] == WAYS[2]
                                  and r["wall_s"] <= res["target_s"]) else ""
         print(f"{r['design']:<14} {r['way']:<38} {r['wall_s']:8.2f} {r['cpu_s']:8.2f}  "
               f"{r['status_counts']}{mark}")

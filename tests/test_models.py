@@ -181,3 +181,55 @@ def test_gradients_many_matches_pointwise_with_and_without_broadcasting():
     np.testing.assert_allclose(pointwise.gradients_many(X), G, rtol=1e-12, atol=1e-14)
     with pytest.raises(ValueError, match="X must have shape"):
         model.gradients_many(X[:, :1])
+
+
+def test_a_broadcasting_membership_is_compared_pointwise_once():
+    """memberships_many compares the batch answer with the pointwise one the first time
+    only; a function that does not broadcast is evaluated point by point every time."""
+    import numpy as np
+
+    import tsfuzzy as tsf
+
+    calls = {"batch": 0, "point": 0}
+
+    def h(x):
+        x = np.asarray(x)
+        calls["batch" if x.ndim == 2 else "point"] += 1
+        s = 0.5 * (1 + np.sin(x[0]))
+        return np.array([s, 1 - s])
+
+    model = tsf.TSModel(np.zeros((2, 2, 2)), np.ones((2, 2, 1)), membership=h)
+    X = np.random.default_rng(0).uniform(-1, 1, (10, 2))
+    calls.update(batch=0, point=0)
+    first = model.memberships_many(X)
+    assert calls == {"batch": 1, "point": 3}
+    for _ in range(3):
+        np.testing.assert_array_equal(model.memberships_many(X), first)
+    assert calls == {"batch": 4, "point": 3}
+    np.testing.assert_allclose(first, [model.memberships(x) for x in X])
+
+    def scalar_only(x):  # math on floats: no broadcasting
+        import math
+        s = 0.5 * (1 + math.sin(float(x[0])))
+        return np.array([s, 1 - s])
+
+    plain = tsf.TSModel(np.zeros((2, 2, 2)), np.ones((2, 2, 1)), membership=scalar_only)
+    for _ in range(2):
+        np.testing.assert_allclose(plain.memberships_many(X), first)
+
+
+def test_a_batch_that_disagrees_is_never_taken():
+    import numpy as np
+
+    import tsfuzzy as tsf
+
+    def h(x):  # right pointwise, wrong on a batch (sums over the states)
+        x = np.asarray(x)
+        s = 0.5 * (1 + np.sin(x[0] if x.ndim == 1 else x[0] * 0 + x[0].mean()))
+        return np.array([s, 1 - s])
+
+    model = tsf.TSModel(np.zeros((2, 2, 2)), np.ones((2, 2, 1)), membership=h)
+    X = np.random.default_rng(1).uniform(-1, 1, (10, 2))
+    for _ in range(2):
+        np.testing.assert_allclose(model.memberships_many(X),
+                                   [model.memberships(x) for x in X])

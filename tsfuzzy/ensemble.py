@@ -295,9 +295,9 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
         pointwise evaluation at three of the initial states, and then evaluated by one
         call of ``f`` and one of ``g`` per stage; another plant's functions are tried
         on the batch at every stage and checked there, else evaluated state by state
-        (correct, but slow). With a sector model, pass also its vectorised
-        ``membership=sector.memberships_many`` and ``gradient=sector.gradients_many``
-        (:class:`tsfuzzy.sector.SectorModel`).
+        (correct, but slow). The model's own memberships and gradients (the defaults)
+        are compared with their pointwise evaluation the first time only, as are a
+        sector model's premises: with them the batch is fastest.
 
     Returns
     -------

@@ -317,7 +317,7 @@ THEOREM3_FAMILIES: tuple[str, ...] = ("theo_suff", "omega1", "Q", "X", "lyapQF")
 
 #: The families of Theorem 3 posed with their constant corner (-xbar_k^2 in omega1,
 #: -(mu_v phi_v)^2 in Q, -(1 - mu_v)^2 in X) scaled to -1 by the congruence
-#: diag(I, 1/sqrt(|corner|)): the same condition, with the entries of the blocks brought
+#: ``diag(I, 1/sqrt(|corner|))``: the same condition, with the entries of the blocks brought
 #: to one order of magnitude, which Clarabel needs to reach its default accuracy.
 #: lyapQF has no constant corner and is posed as it is.
 SCALED_FAMILIES: tuple[str, ...] = ("omega1", "Q", "X")

@@ -149,6 +149,8 @@ class TSModel:
         self._B.setflags(write=False)
         self._membership = membership
         self._gradient = gradient
+        # which of the two functions was seen to broadcast over states (memberships_many)
+        self._broadcasts: dict[str, bool] = {}
         self._region = None
         if region is not None:
             reg = real_array("region", region)
@@ -401,7 +403,8 @@ class TSModel:
         if self._membership is None:
             raise ValueError("this TSModel has no membership functions; pass "
                              "membership= to TSModel to evaluate h(x)")
-        return _many(self._membership, self.memberships, X, (self.r,))
+        return _many(self._membership, self.memberships, X, (self.r,), self._broadcasts,
+                     "membership")
 
     def gradients(self, x: ArrayLike) -> np.ndarray:
         """Gradients of the membership functions at ``x``.
@@ -471,7 +474,8 @@ class TSModel:
         if self._gradient is None:
             raise ValueError("this TSModel has no membership gradients; pass gradient= "
                              "to TSModel")
-        return _many(self._gradient, self.gradients, X, (self.r, self.n))
+        return _many(self._gradient, self.gradients, X, (self.r, self.n), self._broadcasts,
+                     "gradient")
 
     def dynamics(self, x: ArrayLike, u: ArrayLike) -> np.ndarray:
         """Open-loop vector field ``xdot = A(h(x)) x + B(h(x)) u``.
@@ -533,18 +537,26 @@ def check_model(value: Any, name: str = "model") -> TSModel:
 
 
 def _many(raw: Callable, pointwise: Callable, X: np.ndarray,
-          shape: tuple[int, ...]) -> np.ndarray:
+          shape: tuple[int, ...], seen: dict[str, bool], name: str) -> np.ndarray:
     """``(N, *shape)``: ``raw`` tried on the whole ``(n, N)`` array ``X.T`` (answer of
     shape ``(*shape, N)``), accepted only if it matches the validated ``pointwise`` at
-    three rows; otherwise ``pointwise`` at every row."""
+    three rows the first time (``seen[name]`` records the outcome; afterwards a finite
+    answer of the right shape is taken, as the ensemble's every Runge-Kutta stage asks);
+    otherwise ``pointwise`` at every row."""
     N = X.shape[0]
-    try:
-        Y = np.asarray(raw(X.T), dtype=float)
-        if Y.shape == (*shape, N) and np.all(np.isfinite(Y)):
-            probe = np.unique(np.array([0, N // 2, N - 1]))
-            if all(np.allclose(Y[..., k], pointwise(X[k]), rtol=1e-12, atol=1e-14)
-                   for k in probe):
-                return np.moveaxis(Y, -1, 0)
-    except Exception:  # noqa: BLE001, S110 - not vectorisable: evaluate point by point
-        pass
+    if seen.get(name) is not False:
+        try:
+            Y = np.asarray(raw(X.T), dtype=float)
+            if Y.shape == (*shape, N) and np.all(np.isfinite(Y)):
+                if seen.get(name):
+                    return np.moveaxis(Y, -1, 0)
+                probe = np.unique(np.array([0, N // 2, N - 1]))
+                if all(np.allclose(Y[..., k], pointwise(X[k]), rtol=1e-12, atol=1e-14)
+                       for k in probe):
+                    seen[name] = N >= 3  # three distinct rows compared
+                    return np.moveaxis(Y, -1, 0)
+                seen[name] = False
+        except Exception:  # noqa: BLE001 - not vectorisable: evaluate point by point
+            if not seen.get(name):
+                seen[name] = False
     return np.array([pointwise(x) for x in X]).reshape(N, *shape)

@@ -511,7 +511,7 @@ def warn_if_extreme_gains(design: Any, stacklevel: int = 3) -> None:
         A design; nothing is said unless it has ``specs`` and its
         :attr:`Design.gain_size` is extreme.
     stacklevel : int, optional
-        Passed to :func:`warnings.warn` (the caller of the design by default).
+        Passed to ``warnings.warn`` (the caller of the design by default).
 
     Examples
     --------

@@ -235,8 +235,11 @@ def _call(fn: Callable, x: np.ndarray, name: str) -> np.ndarray:
                         f"x = {x}") from None
 
 
-def _premise_values(premises: Sequence[Callable], X: np.ndarray) -> np.ndarray:
-    """``(N, p)``: each premise at the rows of ``X`` (vectorised where it broadcasts)."""
+def _premise_values(premises: Sequence[Callable], X: np.ndarray,
+                    seen: dict | None = None) -> np.ndarray:
+    """``(N, p)``: each premise at the rows of ``X`` (vectorised where it broadcasts:
+    checked against the pointwise value at three rows, every time, or the first time
+    only when ``seen`` records that premise as seen to broadcast)."""
     N = X.shape[0]
     out = np.empty((N, len(premises)))
     for j, z in enumerate(premises):
@@ -244,12 +247,16 @@ def _premise_values(premises: Sequence[Callable], X: np.ndarray) -> np.ndarray:
         if N > 1:
             try:
                 trial = np.asarray(z(X.T), dtype=float)
-                if trial.shape == (N,):
+                if trial.shape == (N,) and seen is not None and seen.get(("z", j)):
+                    col = trial
+                elif trial.shape == (N,):
                     probe = np.unique([0, N // 2, N - 1])
                     ref = [float(_call(z, X[k], f"premises[{j}]")) for k in probe]
                     if np.allclose(trial[probe], ref, rtol=1e-12, atol=1e-14,
                                    equal_nan=True):
                         col = trial
+                        if seen is not None and N >= 3:
+                            seen[("z", j)] = True
             except Exception:  # noqa: BLE001, S110 - not vectorisable: point by point
                 pass
         if col is None:
@@ -267,8 +274,10 @@ def _premise_values(premises: Sequence[Callable], X: np.ndarray) -> np.ndarray:
     return out
 
 
-def _premise_gradients(gradients: Sequence[Callable], X: np.ndarray) -> np.ndarray:
-    """``(N, p, n)``: each premise's gradient at the rows of ``X``."""
+def _premise_gradients(gradients: Sequence[Callable], X: np.ndarray,
+                       seen: dict | None = None) -> np.ndarray:
+    """``(N, p, n)``: each premise's gradient at the rows of ``X`` (checked as
+    :func:`_premise_values` checks the premises)."""
     N, n = X.shape
     out = np.empty((N, len(gradients), n))
     for j, g in enumerate(gradients):
@@ -276,11 +285,15 @@ def _premise_gradients(gradients: Sequence[Callable], X: np.ndarray) -> np.ndarr
         if N > 1:
             try:
                 trial = np.asarray(g(X.T), dtype=float)
-                if trial.shape == (n, N):
+                if trial.shape == (n, N) and seen is not None and seen.get(("g", j)):
+                    block = trial.T
+                elif trial.shape == (n, N):
                     probe = np.unique([0, N // 2, N - 1])
                     ref = np.array([_call(g, X[k], f"gradients[{j}]") for k in probe])
                     if np.allclose(trial[:, probe].T, ref, rtol=1e-12, atol=1e-14):
                         block = trial.T
+                        if seen is not None and N >= 3:
+                            seen[("g", j)] = True
             except Exception:  # noqa: BLE001, S110 - not vectorisable: point by point
                 pass
         if block is None:
@@ -581,17 +594,19 @@ def sector_model(A_of_z: Callable[[np.ndarray], ArrayLike] | ArrayLike,
     A_rules = A_arr[0][None] + np.tensordot(zc, A_arr[1:], axes=1)
     B_rules = B_arr[0][None] + np.tensordot(zc, B_arr[1:], axes=1)
 
+    seen: dict = {}  # the premises and gradients seen to broadcast over states
+
     def membership(x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if x.ndim == 2:  # (n, N): many states, as TSModel.memberships_many asks
-            return _memberships(_premise_values(premises, x.T), bnds, corners).T
+            return _memberships(_premise_values(premises, x.T, seen), bnds, corners).T
         return _memberships(_premise_values(premises, x[None, :]), bnds, corners)[0]
 
     def gradient(x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if x.ndim == 2:  # (n, N): many states, as TSModel.gradients_many asks
-            G = _gradients(_premise_values(premises, x.T),
-                           _premise_gradients(gradients, x.T), bnds, corners)
+            G = _gradients(_premise_values(premises, x.T, seen),
+                           _premise_gradients(gradients, x.T, seen), bnds, corners)
             return np.moveaxis(G, 0, 2)
         x = x[None, :]
         return _gradients(_premise_values(premises, x), _premise_gradients(gradients, x),

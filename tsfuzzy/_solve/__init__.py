@@ -27,7 +27,7 @@ One idea per module, the data flowing one way:
 ``expressions``     a user's LMIs (cvxpy expressions) as blocks of coefficients
 ==================  =================================================================
 
-:func:`pose` is the one entry of every design, Theorem 3 and ``certify_lmis``
+``pose`` is the one entry of every design, Theorem 3 and ``certify_lmis``
 included: it reads from the condition (a :class:`~tsfuzzy.methods.Method`) what to pose
 (its inputs, parameters, structure, zero patterns, objective and scaled families), adds
 the specifications (:func:`tsfuzzy.specs.with_specs`), parses the options for the

@@ -3,7 +3,7 @@
 The paper's general claim is that the new law "is less conservative than previous
 approaches" (abstract, section 1). This module measures it over many seeded random TS
 models (:func:`tsfuzzy.paper.examples.random_model`, or the sector models of random plants,
-:func:`tsfuzzy.paper.examples.random_plant`: :attr:`StudyConfig.population`): for every
+:func:`tsfuzzy.paper.examples.random_plant`: :attr:`~tsfuzzy.paper.study.config.StudyConfig.population`): for every
 model, the four global
 methods of :data:`tsfuzzy.methods.REGION_METHODS` (quadratic PDC, the null-sum bound,
 Theorem 2 without and with ``L``) on a small grid of ``alpha`` and ``phi``, and the
@@ -13,17 +13,17 @@ largest certified ``phi`` of each fuzzy-Lyapunov method at one ``alpha``
 otherwise ``undecided``), and every feasible grid design is checked along the closed
 loop with :func:`tsfuzzy.check_decrease`.
 
-* :class:`StudyConfig` -- what is run; checked when it is made, before any worker
+* :class:`~tsfuzzy.paper.study.config.StudyConfig` -- what is run; checked when it is made, before any worker
   starts.
-* :func:`model_rows` -- every row of one model (the unit of work of a worker).
-* :func:`run_study` -- every model, through any :class:`concurrent.futures.Executor`
+* :func:`~tsfuzzy.paper.study.runner.model_rows` -- every row of one model (the unit of work of a worker).
+* :func:`~tsfuzzy.paper.study.runner.run_study` -- every model, through any :class:`concurrent.futures.Executor`
   or, by default, a Dask ``LocalCluster`` whose workers each take every model of one
   size at a time (each structure is compiled by one worker), with a progress bar,
   appending each finished model's rows to a CSV file and resuming from it.
-* :func:`read_rows`, :func:`write_rows` -- the tidy table (:data:`COLUMNS`).
-* :func:`summarize` -- the shares, counts and distributions the chapter shows.
-* :func:`strict_gains` -- model by model, where ``L`` certifies strictly more than
-  Theorem 2 without it; :func:`wilson_interval` -- the 95 % interval of a share.
+* :func:`~tsfuzzy.paper.study.table.read_rows`, :func:`~tsfuzzy.paper.study.table.write_rows` -- the tidy table (:data:`~tsfuzzy.paper.study.config.COLUMNS`).
+* :func:`~tsfuzzy.paper.study.stats.summarize` -- the shares, counts and distributions the chapter shows.
+* :func:`~tsfuzzy.paper.study.stats.strict_gains` -- model by model, where ``L`` certifies strictly more than
+  Theorem 2 without it; :func:`~tsfuzzy.paper.study.stats.wilson_interval` -- the 95 % interval of a share.
 
 One module per idea: :mod:`~tsfuzzy.paper.study.config` (what is run),
 :mod:`~tsfuzzy.paper.study.table` (the table's rows, written and read),

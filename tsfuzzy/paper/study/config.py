@@ -1,4 +1,4 @@
-"""The study's configuration: what is run (:class:`StudyConfig`), the table's columns and
+"""The study's configuration: what is run (:class:`~tsfuzzy.paper.study.config.StudyConfig`), the table's columns and
 the populations."""
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ COLUMNS: dict[str, type] = {
 
 VERDICTS = DESIGN_VERDICTS  # the order of the counts
 
-#: The populations of models the study can run (:attr:`StudyConfig.population`).
+#: The populations of models the study can run (:attr:`~tsfuzzy.paper.study.config.StudyConfig.population`).
 POPULATIONS: tuple[str, ...] = ("random", "plants")
 
 __all__ = [

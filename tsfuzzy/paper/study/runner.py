@@ -101,12 +101,12 @@ def model_rows(config: StudyConfig, seed: int, r: int, n: int,
     ----------
     config : StudyConfig
     seed, r, n, m : int
-        The model, as :func:`study_model` builds it for the configuration's population.
+        The model, as :func:`~tsfuzzy.paper.study.runner.study_model` builds it for the configuration's population.
 
     Returns
     -------
     rows : list of dict
-        :attr:`StudyConfig.rows_per_model` rows with the keys of :data:`COLUMNS`.
+        :attr:`~tsfuzzy.paper.study.config.StudyConfig.rows_per_model` rows with the keys of :data:`~tsfuzzy.paper.study.config.COLUMNS`.
     process : dict
         ``pid``, ``rss_mb`` (resident size after the model), ``rss_peak_mb`` (the
         process's largest resident size so far, nan where the system does not say),
@@ -194,7 +194,7 @@ def _model_task(args: tuple) -> tuple[list[dict], dict]:
 
 @dataclass
 class StudyRun:
-    """What :func:`run_study` did.
+    """What :func:`~tsfuzzy.paper.study.runner.run_study` did.
 
     Attributes
     ----------
@@ -207,7 +207,7 @@ class StudyRun:
     wall_s : float
         Wall time of this call.
     processes : list of dict
-        Per model run now: the facts of :func:`model_rows` (``pid``, ``rss_mb``,
+        Per model run now: the facts of :func:`~tsfuzzy.paper.study.runner.model_rows` (``pid``, ``rss_mb``,
         ``rss_peak_mb``, ``cache_mb``, ``compiled``, ``wall_s``), ``model`` (its
         ``(seed, r, n, m)``) and ``order`` (completion order), for the memory and load
         figures.
@@ -368,7 +368,7 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
         Workers of the local cluster.
     resume : bool, optional
         Keep the finished models already in ``path`` and run only the others (a model
-        with fewer rows than :attr:`StudyConfig.rows_per_model`, cut short by an
+        with fewer rows than :attr:`~tsfuzzy.paper.study.config.StudyConfig.rows_per_model`, cut short by an
         interruption, is run again). False starts a new file.
     progress : bool, optional
         Show a tqdm progress bar (on standard error).
@@ -383,7 +383,7 @@ def run_study(config: StudyConfig, path: str | os.PathLike, *,
     Raises
     ------
     TypeError
-        If ``config`` is not a :class:`StudyConfig` or ``executor`` is neither an
+        If ``config`` is not a :class:`~tsfuzzy.paper.study.config.StudyConfig` or ``executor`` is neither an
         Executor nor a known name.
     ValueError
         If ``path``'s table does not have the study's columns.

@@ -215,9 +215,9 @@ def claim_rules(rows: Sequence[dict], *, threshold: float = 0.05) -> dict:
     """The three rules of chapter 9, stated before counting, applied to a study table.
 
     1. **Strictness**: the claim holds if at least one model shows a certified strict
-       gain of Theorem 2 with ``L`` over Theorem 2 without it (:func:`strict_gains`).
+       gain of Theorem 2 with ``L`` over Theorem 2 without it (:func:`~tsfuzzy.paper.study.stats.strict_gains`).
     2. **Frequency**: the share of such models with its 95 % Wilson interval
-       (:func:`wilson_interval`) against ``threshold``: ``"frequent"`` if the interval
+       (:func:`~tsfuzzy.paper.study.stats.wilson_interval`) against ``threshold``: ``"frequent"`` if the interval
        lies above it, ``"rare"`` if below, ``"unresolved"`` if it contains it.
     3. **Against the quadratic PDC**: the models that the quadratic PDC conditions
        certify while Theorem 2 with ``L`` is certified feasible at no grid point of the
@@ -338,10 +338,10 @@ def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
           Theorem 2 with ``L`` certified infeasible (evidence against "less
           conservative" in general), by method;
         * ``phi_gain``: the gain ``phi_max(L) / phi_max(no L)`` over the models where
-          both searches are bracketed (:func:`phi_gains`): quantiles, the share above
+          both searches are bracketed (:func:`~tsfuzzy.paper.study.stats.phi_gains`): quantiles, the share above
           ``1 + search_rtol``, the bisection's stopping ratio (not a resolution: both
           searches bisect one grid, so a gain of one step is already certified, see
-          :func:`strict_gains`), the same share by size, the models where ``L``'s bound is above
+          :func:`~tsfuzzy.paper.study.stats.strict_gains`), the same share by size, the models where ``L``'s bound is above
           the bracket and the other's inside it (a gain of at least the ratio), the
           models where only ``L`` is feasible at the bracket's lower end, and the models
           where both bounds are above the bracket (``phi`` does not limit either).

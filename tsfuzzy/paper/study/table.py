@@ -1,4 +1,4 @@
-"""The study's tidy table: one row per model, method, alpha and phi (:data:`COLUMNS`),
+"""The study's tidy table: one row per model, method, alpha and phi (:data:`~tsfuzzy.paper.study.config.COLUMNS`),
 written and read as CSV (gzip for ``.gz``), and the verdicts that changed between two."""
 
 from __future__ import annotations
@@ -52,11 +52,11 @@ def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
     ----------
     path : path-like
     rows : iterable of dict
-        With the keys of :data:`COLUMNS`.
+        With the keys of :data:`~tsfuzzy.paper.study.config.COLUMNS`.
     append : bool, optional
         Append to an existing file (its header is not written again). The rows are
         written in one call and flushed to the disk, so that an interrupted run leaves
-        whole models or a last line cut short, which :func:`read_rows` drops.
+        whole models or a last line cut short, which :func:`~tsfuzzy.paper.study.table.read_rows` drops.
 
     Examples
     --------
@@ -90,7 +90,7 @@ def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
 
 
 def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
-    r"""The rows of a study table, typed as :data:`COLUMNS` (empty numbers as nan).
+    r"""The rows of a study table, typed as :data:`~tsfuzzy.paper.study.config.COLUMNS` (empty numbers as nan).
 
     A last line without its newline (a write cut short) is dropped.
 
@@ -99,7 +99,7 @@ def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
     path : path-like
     earlier : bool, optional
         Also read a table of an earlier schema, whose columns are some of
-        :data:`COLUMNS` in the same order (such as ``random_models_before_issue28``,
+        :data:`~tsfuzzy.paper.study.config.COLUMNS` in the same order (such as ``random_models_before_issue28``,
         written before ``certificate`` and ``farkas_eps`` existed); the missing columns
         are nan (numbers) or None (strings).
 
@@ -110,7 +110,7 @@ def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
     Raises
     ------
     ValueError
-        If the header is not :data:`COLUMNS` (nor, with ``earlier``, an ordered subset of
+        If the header is not :data:`~tsfuzzy.paper.study.config.COLUMNS` (nor, with ``earlier``, an ordered subset of
         it) or a value does not parse.
 
     Examples
@@ -154,7 +154,7 @@ def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
 
 
 def verdict_changes(before: Sequence[dict], after: Sequence[dict]) -> Counter:
-    """How the verdicts of the same rows (by :func:`row_key`) of two runs differ.
+    """How the verdicts of the same rows (by :func:`~tsfuzzy.paper.study.table.row_key`) of two runs differ.
 
     Parameters
     ----------
@@ -188,7 +188,7 @@ def model_key(row: dict) -> tuple[int, int, int, int]:
     Parameters
     ----------
     row : dict
-        A row of the table (:data:`COLUMNS`).
+        A row of the table (:data:`~tsfuzzy.paper.study.config.COLUMNS`).
 
     Returns
     -------
