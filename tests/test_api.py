@@ -119,6 +119,7 @@ def test_the_companion_modules_have_an_all():
 
 def _result_classes():
     from tsfuzzy import (
+        attraction,
         ensemble,
         plant_simulation,
         regions,
@@ -133,7 +134,8 @@ def _result_classes():
                       results.AnswerCheck, results.LMIVerdict,
                       results.DecreaseCheck, results.AuditResult,
                       simulation.SimulationResult, plant_simulation.PlantSimulation,
-                      search.AlphaSearch, search.PhiSearch, search.DoaSearch],
+                      search.AlphaSearch, search.PhiSearch, search.DoaSearch,
+                      attraction.RegionOfAttraction],
         "measurement": [regions.FeasibilityGrid, regions.Frontier, tsf.doa.LevelSet,
                         tsf.doa.AreaStudy, ensemble.Basin, ensemble.EnsembleResult,
                         readings.ReadingResult, sector.SectorModel],

@@ -533,7 +533,9 @@ def test_other_solver_does_not_depend_on_earlier_calls():
     other = tsf.design_quadratic(FAMILY(0.0, 1.0), solver="SCS")
     assert other.status == "optimal"
     again = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
-    assert first.margin == again.margin
+    # a warm start would move the 40-iteration answer in its leading digits; the first
+    # SCS solve of a process differs from later ones in the last bits only
+    assert again.margin == pytest.approx(first.margin, rel=1e-12, abs=1e-15)
 
 
 # -- Theorem 2 at the corners of the box (derivative_set="box") --------------------------------

@@ -33,7 +33,8 @@ LAYERS: list[tuple[str, list[str]]] = [
     ("solve and certify", ["_outcomes", "_coefficients", "_bilinear", "_certify", "_solve"]),
     ("designs", ["results", "designs", "local", "certificates"]),
     ("closed loop and analysis", ["simulation", "plant_simulation", "doa", "checks",
-                                  "ensemble", "_sweep", "regions", "search"]),
+                                  "ensemble", "_sweep", "regions", "search",
+                                  "attraction"]),
     ("plots", ["plots"]),
 ]
 #: The package's ``__init__`` (it re-exports the library) and the companion sit above.

@@ -28,6 +28,7 @@ closed loop and analysis
   ensemble          many initial states at once: the transient and the true domain of attraction
   regions           feasibility grids and frontiers over a parameter plane
   search            systematic searches of the design parameters (alpha, phi, mu)
+  attraction        the region of attraction a design proves on the plant, per hypothesis
 plots
   plots             plotting helpers (each takes and returns an ``ax``)
 
@@ -46,6 +47,7 @@ LMIs written as cvxpy expressions (a user's own) by the same bounded form and ch
 """
 
 from . import (
+    attraction,
     certificates,
     checks,
     designs,
@@ -95,6 +97,7 @@ __all__ = [
     "Plant",
     "SectorModel",
     "TSModel",
+    "attraction",
     "certificates",
     "certify_lmis",
     "check_decrease",

@@ -69,7 +69,15 @@ from . import methods as _methods
 from . import specs as _specs
 from .models import TSModel, check_model
 from .polytope import box_vertices, derivative_vertices
-from .results import MARGIN_TOL, Design, warn_if_extreme_gains
+from .results import (
+    EPS,
+    FEASIBLE,
+    MARGIN_TOL,
+    UNDECIDED,
+    Design,
+    QuadraticRegionDesign,
+    warn_if_extreme_gains,
+)
 
 __all__ = [
     "clear_problem_cache",
@@ -78,6 +86,7 @@ __all__ = [
     "design_global",
     "design_method",
     "design_quadratic",
+    "design_quadratic_region",
     "problem_cache_info",
     "set_problem_cache_limits",
 ]
@@ -272,8 +281,10 @@ def design_condition(condition: str | _methods.Method, model: TSModel, *,
         raise TypeError(f"condition must be a method name or a tsfuzzy.methods.Method, got "
                         f"{type(condition).__name__}")
     if method.objective != "bounded":
-        raise ValueError(f"{method.name!r} is solved in the {method.objective} form: use "
-                         f"tsfuzzy.design_local")
+        raise ValueError(f"{method.name!r} is solved in the {method.objective} form: use its "
+                         f"own design (tsfuzzy.design_local for Theorem 3, "
+                         f"tsfuzzy.designs.design_quadratic_region for the quadratic PDC's "
+                         f"largest ellipse in a region)")
     model = check_model(model)
     _validation.positive_scalar("margin_tol", margin_tol)
     if method.uses_alpha:
@@ -598,3 +609,139 @@ def design_method(method: str, model: TSModel, *, alpha: float | None = None,
     if spec.bound == "nullsum":
         return design_flf_nullsum(model, alpha=alpha, phi=phi, **kw)
     return design_global(model, alpha=alpha, phi=phi, derivative_gain=spec.derivative_gain, **kw)
+
+
+# -- the quadratic PDC posed for its proven region of attraction ------------------------
+
+def _region_box(model: TSModel, xbar: Any) -> np.ndarray:
+    """``xbar`` checked against the model's region, or the largest centred box in it."""
+    if xbar is not None:
+        return _validation.box(xbar, model.n, region=model.region)
+    if model.region is None:
+        raise ValueError("xbar is required: the model states no region (give the box "
+                         "|x_k| <= xbar_k the ellipse must lie in)")
+    lo, hi = model.region
+    if not (np.all(lo < 0) and np.all(hi > 0)):
+        raise ValueError(f"xbar is required: the model's region [{lo}, {hi}] does not "
+                         f"contain the origin in its interior, so it holds no box "
+                         f"|x| <= xbar around it")
+    return np.minimum(-lo, hi)
+
+
+def design_quadratic_region(model: TSModel, *, xbar: ArrayLike | None = None,
+                            input_bound: float | None = None, solver: str | None = None,
+                            solver_options: dict | None = None,
+                            eps: float = EPS) -> QuadraticRegionDesign:
+    """The quadratic PDC with the largest invariant ellipse inside the box ``|x| <= xbar``.
+
+    The textbook's largest invariant ellipsoid inside the region (Tanaka and Wang,
+    2001, chapter 3; Boyd et al., 1994): maximise ``log det X`` subject to the quadratic
+    PDC's conditions (:func:`design_quadratic`: ``X > 0``, ``N_ii < 0``,
+    ``N_ij + N_ji < 0`` with ``N_ij = He(A_i X + B_i M_j)``) and the region's faces
+    ``e_k' X e_k <= xbar_k^2`` (the Schur complement of
+    ``[[xbar_k^2, e_k' X], [X e_k, X]] >= 0``): the ellipse ``x'X^{-1}x <= 1`` lies in
+    the box, and on an exact TS model of a plant (:func:`tsfuzzy.sector.sector_model`),
+    where the model is the plant, it is invariant and attracted to the origin
+    (:func:`tsfuzzy.attraction.region_of_attraction` states the hypotheses). The
+    condition is the method ``"quadratic-region"`` of :mod:`tsfuzzy.methods`, posed
+    through the one solve-and-certify path of every design; every block is posed
+    ``<= -eps I`` and certified ``< 0``. A region's face ``lo_k <= x_k`` or
+    ``x_k <= hi_k`` of a box that is not centred gives the same condition with
+    ``xbar_k = min(-lo_k, hi_k)``: the ellipse is centred at the origin.
+
+    Parameters
+    ----------
+    model : TSModel
+        Any ``r``, ``n``, ``m``.
+    xbar : (n,) array_like, optional
+        Half-widths of the box, every entry > 0 and inside the model's ``region`` (if it
+        states one). By default the largest box ``|x| <= xbar`` inside the region
+        (its half-widths when it is symmetric).
+    input_bound : float, optional
+        With a bound ``u_max > 0``, also ``||K_j x|| <= u_max`` on the ellipse for every
+        rule (``[[X, M_j'], [M_j, u_max^2 I]] >= 0``, posed as its congruence
+        ``[[X, M_j'/u_max], [M_j/u_max, I]] >= 0``), so ``||u|| <= u_max`` there. Without
+        it nothing bounds the gains, and the largest ellipse can be bought with very
+        large ones (the supremum may not be attained: then the solution sits at the
+        margin ``eps`` of some block).
+    solver : str, optional
+        A cvxpy solver that handles PSD and exponential cones; Clarabel by default.
+    solver_options : dict or SolveOptions, optional
+        The solver's own settings (as in :func:`tsfuzzy.design_local`). The problem is
+        compiled by cvxpy at every call (its data are constants).
+    eps : float, optional
+        The margin every block is posed with.
+
+    Returns
+    -------
+    QuadraticRegionDesign
+        ``verdict`` is ``"feasible"`` when every block re-evaluated with numpy at the
+        returned numbers is certified ``< 0``, ``"undecided"`` otherwise (the log det
+        form has no Farkas check); ``log_det_X`` the objective.
+
+    Raises
+    ------
+    ValueError
+        If ``xbar`` is not > 0 or leaves the model's region, no ``xbar`` is given for a
+        model without a region (or one that does not hold the origin in its interior),
+        or ``input_bound`` or ``eps`` is not > 0.
+    TypeError
+        If ``model`` is not a :class:`~tsfuzzy.models.TSModel`.
+
+    References
+    ----------
+    K. Tanaka and H. O. Wang, *Fuzzy Control Systems Design and Analysis*, Wiley, 2001,
+    chapter 3; S. Boyd, L. El Ghaoui, E. Feron and V. Balakrishnan, *Linear Matrix
+    Inequalities in System and Control Theory*, SIAM, 1994, section 5.2.
+
+    Examples
+    --------
+    The double well's exact sector model on ``|x| <= 1.5``: the largest ellipse against
+    the plain quadratic design's largest level set inside the box:
+
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> model = examples.double_well().sector.model
+    >>> d = tsf.designs.design_quadratic_region(model)
+    >>> d.verdict, round(d.log_det_X, 2)
+    ('feasible', 1.62)
+    >>> X = tsf.design_quadratic(model).variables["X"]
+    >>> c = np.min(1.5 ** 2 / np.diag(X))  # the largest level set x'X^{-1}x <= c inside
+    >>> bool(d.log_det_X > np.linalg.slogdet(c * X)[1])
+    True
+
+    With an input bound the ellipse is smaller:
+
+    >>> small = tsf.designs.design_quadratic_region(model, input_bound=2.0)
+    >>> small.verdict, bool(small.log_det_X < d.log_det_X)
+    ('feasible', True)
+    """
+    start = time.perf_counter()
+    model = check_model(model)
+    xbar = _region_box(model, xbar)
+    if input_bound is not None:
+        input_bound = _validation.positive_scalar("input_bound", input_bound)
+    eps = _validation.positive_scalar("eps", eps)
+    method = _methods.get("quadratic-region")
+    data = {**_methods.model_data(model, None), "xbar": xbar, "input_bound": input_bound}
+    # the log det form's data are constants: compiled at every call, not cached; every
+    # family is posed with margin eps and certified strictly (< 0)
+    out = _solve.pose(method, (model.r, model.n, model.m), data, solver=solver,
+                      solver_options=solver_options, margin_tol=0.0, tol=0.0, eps=eps,
+                      cache=False)
+    log_det = float("nan")
+    if out.values:
+        sign, value = np.linalg.slogdet(out.values["H"])
+        log_det = float(value) if sign > 0 else float("nan")
+    families = {f: out.family_margins.get(f, float("nan"))
+                for f in _methods.QUADRATIC_REGION_FAMILIES
+                if f != "input" or input_bound is not None}
+    return QuadraticRegionDesign(
+        method=method.name, feasible=out.feasible, K=out.K, L=out.L, P=out.P,
+        margin=out.margin, status=out.status, solve_time=out.solve_time,
+        wall_time=time.perf_counter() - start, objective=log_det, variables=out.values,
+        block_margins=out.block_margins, message=out.message, alpha=None, vertices=None,
+        model=model, verdict=FEASIBLE if out.feasible else UNDECIDED, infeasibility=None,
+        options=out.options, path=out.path, fallback=out.fallback, xbar=xbar,
+        log_det_X=log_det, input_bound=input_bound, eps=eps, family_margins=families)

@@ -10,7 +10,9 @@ the method names and labels from here; nothing else spells them.
 
 The conditions of the stabilization regions (:data:`REGION_METHODS`, from the most to the
 least conservative) are ``"quadratic"``, ``"nullsum"``, ``"global-noL"`` and ``"global"``;
-the local designs of Theorem 3 are ``"local"`` and ``"local-noL"``.
+the local designs of Theorem 3 are ``"local"`` and ``"local-noL"``. ``"quadratic-region"``
+is the quadratic PDC posed to maximise its proven region of attraction on a plant's box
+(the textbook's largest invariant ellipsoid inside the region, in the log det form).
 """
 
 from __future__ import annotations
@@ -23,9 +25,9 @@ import numpy as np
 
 from . import lmis
 
-__all__ = ["BOOK_METHODS", "METHODS", "REGION_METHODS", "SCALED_FAMILIES",
-           "THEOREM3_FAMILIES", "Method", "get", "label", "model_data", "recover_flf",
-           "recover_quadratic", "register", "unregister"]
+__all__ = ["BOOK_METHODS", "METHODS", "QUADRATIC_REGION_FAMILIES", "REGION_METHODS",
+           "SCALED_FAMILIES", "THEOREM3_FAMILIES", "Method", "get", "label", "model_data",
+           "recover_flf", "recover_quadratic", "register", "unregister"]
 
 
 def model_data(model: Any, alpha: float | None) -> dict:
@@ -311,6 +313,43 @@ def _no_gains(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]:
     return np.zeros((r, m, n)), np.zeros((r, m, n)), np.zeros((r, n, n))
 
 
+def _region_variables(r: int, n: int, m: int) -> list:
+    # the quadratic PDC's X (named H: the log det form maximises log det H) and M_j
+    return [lmis.VariableSpec("H", None, (n, n), True)] + lmis.quadratic_variables(r, n, m)[1:]
+
+
+def _region_blocks(V: dict, data: dict, bmat: Callable) -> dict:
+    # the quadratic PDC's blocks at X = H; the faces e_k'X e_k - xbar_k^2 <= 0 (the Schur
+    # complement of [[xbar_k^2, e_k'X], [X e_k, X]] >= 0 given X > 0: the ellipse
+    # x'X^{-1}x <= 1 lies in |x_k| <= xbar_k); and, with an input bound u, the blocks
+    # -[[X, M_j'/u], [M_j/u, I]] <= 0 (the congruence diag(I, 1/u) of
+    # [[X, M_j'], [M_j, u^2 I]] >= 0: |K_j x| <= u on that ellipse)
+    X = V["H"]
+    n = data["A"][0].shape[0]
+    eye = np.eye(n)
+    out = {"quadratic": lmis.quadratic_blocks({"X": X, "M": V["M"]}, data["A"], data["B"],
+                                              bmat),
+           "faces": [(lmis.BlockLabel("face", (k,), f"face[{k}]"),
+                      eye[:, [k]].T @ X @ eye[:, [k]] - np.array([[float(xb) ** 2]]))
+                     for k, xb in enumerate(np.asarray(data["xbar"], dtype=float))]}
+    bound = data.get("input_bound")
+    if bound is not None:
+        m = data["B"][0].shape[1]
+        w = 1.0 / float(bound)
+        out["input"] = [(lmis.BlockLabel("input", (j,), f"input[{j}]"),
+                         -1.0 * bmat([[X, w * Mj.T], [w * Mj, np.eye(m)]]))
+                        for j, Mj in enumerate(V["M"])]
+    return out
+
+
+def _recover_region(V: dict, r: int, n: int, m: int) -> tuple[np.ndarray, ...]:
+    return recover_quadratic({"X": V["H"], "M": V["M"]}, r, n, m)
+
+
+#: The LMI families of ``"quadratic-region"``: the quadratic PDC's, the region's faces and
+#: (with an input bound) the input blocks; all strict (posed ``<= -eps I``).
+QUADRATIC_REGION_FAMILIES: tuple[str, ...] = ("quadratic", "faces", "input")
+
 _LOCAL_FAMILIES = ("theo_suff",)
 #: The LMI families of Theorem 3, in the order the paper lists them (chapter 5).
 THEOREM3_FAMILIES: tuple[str, ...] = ("theo_suff", "omega1", "Q", "X", "lyapQF")
@@ -356,6 +395,12 @@ METHODS: dict[str, Method] = {m.name: m for m in (
     Method("common-ellipse", "common ellipse", "largest ellipse inside every x'P_i x <= 1",
            _ellipse_variables, _ellipse_blocks, ("H",), _no_gains, False, "none", False,
            inputs=("P_inv",), parameters=(), objective="logdet"),
+    # the quadratic PDC with the largest ellipse x'X^{-1}x <= 1 inside the box |x| <= xbar
+    # (the textbook's largest invariant ellipsoid in the region, maximise log det X)
+    Method("quadratic-region", "quadratic PDC, largest ellipse",
+           "quadratic PDC, largest invariant ellipse in the region", _region_variables,
+           _region_blocks, QUADRATIC_REGION_FAMILIES, _recover_region, False, "none", False,
+           inputs=("xbar",), parameters=(), objective="logdet"),
 )}
 
 
@@ -466,7 +511,7 @@ def get(name: Any, allowed: tuple[str, ...] | None = None) -> Method:
     >>> tsf.methods.get("cubic")
     Traceback (most recent call last):
         ...
-    ValueError: unknown method 'cubic'; choose from ('quadratic', 'nullsum', 'global-noL', 'global', 'local', 'local-noL', 'common-ellipse')
+    ValueError: unknown method 'cubic'; choose from ('quadratic', 'nullsum', 'global-noL', 'global', 'local', 'local-noL', 'common-ellipse', 'quadratic-region')
     """
     choices = tuple(METHODS) if allowed is None else tuple(allowed)
     if not isinstance(name, str) or name not in choices:

@@ -46,6 +46,7 @@ __all__ = [
     "GainSize",
     "LMIVerdict",
     "LocalDesign",
+    "QuadraticRegionDesign",
     "warn_if_extreme_gains",
 ]
 
@@ -657,6 +658,70 @@ class LocalDesign(Design):
         return (f"LocalDesign(method={self.method!r}, verdict={self.verdict!r}, "
                 f"log_det_H={self.log_det_H:.4g}, margin={self.margin:.3g}, "
                 f"status={self.status!r})")
+
+
+@dataclass(frozen=True, eq=False)
+class QuadraticRegionDesign(Design):
+    """Result of :func:`tsfuzzy.designs.design_quadratic_region`: a quadratic PDC design
+    with its ellipse.
+
+    The fields of :class:`tsfuzzy.results.Design` keep their meaning, except that
+    ``objective`` is ``log det X`` and ``margin`` is the largest eigenvalue over every
+    block (all its families are strict). ``variables`` holds ``"H"`` (the quadratic PDC's
+    ``X = P^{-1}``, named as the log det form's variable) and ``"M"``; ``P`` is
+    ``X^{-1}`` for every rule, ``K_j = M_j X^{-1}``, ``L = 0``.
+
+    Attributes
+    ----------
+    xbar : (n,) ndarray
+        The box ``|x_k| <= xbar_k`` the ellipse ``x'X^{-1}x <= 1`` is posed in.
+    log_det_X : float
+        ``log det X`` at the returned numbers (``nan`` if none).
+    input_bound : float or None
+        The bound ``||u|| <= input_bound`` posed on the ellipse, or None.
+    eps : float
+        The margin every block was posed with (``<= -eps I``).
+    family_margins : dict of str to float
+        Largest eigenvalue of each family (``"quadratic"``, ``"faces"``, and
+        ``"input"`` with an input bound; ``nan`` if none).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> d = tsf.designs.design_quadratic_region(examples.double_well().sector.model)
+    >>> d.verdict, d.method, d.xbar
+    ('feasible', 'quadratic-region', array([1.5, 1.5]))
+    >>> bool(np.all(np.diag(d.X) < d.xbar ** 2)), bool(np.isclose(d.log_det_X, d.objective))
+    (True, True)
+    """
+
+    xbar: np.ndarray = None
+    log_det_X: float = float("nan")
+    input_bound: float | None = None
+    eps: float = EPS
+    family_margins: dict = None
+
+    def __repr__(self) -> str:
+        return (f"QuadraticRegionDesign(verdict={self.verdict!r}, "
+                f"log_det_X={self.log_det_X:.4g}, margin={self.margin:.3g}, "
+                f"status={self.status!r})")
+
+    @property
+    def X(self) -> np.ndarray:
+        """(n, n) ndarray: the certified ``X = P^{-1}`` (``variables["H"]``; NaN if none).
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> from tsfuzzy.paper import examples
+        >>> d = tsf.designs.design_quadratic_region(examples.double_well().sector.model)
+        >>> d.X.shape
+        (2, 2)
+        """
+        n = self.model.n
+        return np.asarray(self.variables.get("H", np.full((n, n), np.nan)), dtype=float)
 
 
 @dataclass(frozen=True)
