@@ -3,6 +3,8 @@ certified exactly, bounded certificates never claim more than a brute-force sear
 box allows, genuinely infeasible systems stay certified, the coefficients' rounding bounds
 hold, and the exact dependencies are the ones the algebra gives."""
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 from test_solve import formulation, random_model
@@ -212,3 +214,99 @@ def test_exact_dependencies_are_the_shift_of_U():
     v = derivative_vertices(np.array([-0.1, -0.2, -0.3]), np.array([0.3, 0.2, 0.1]))
     data["weights"] = {"v": [row + np.array([0.0, 0.0, 1e-17]) for row in v]}
     assert _certify.exact_dependencies(form.method, data, r, n, m).size == 0
+
+
+# -- rounding upward for both signs (issue 39) ----------------------------------------------
+
+@pytest.mark.parametrize("k", [1, 4, 100])
+def test_up_rounds_towards_plus_infinity_for_both_signs(k):
+    """``_up(x, k)`` is above every number within ``gamma(k)`` (relative) of ``x``."""
+    rng = np.random.default_rng(k)
+    g = Fraction(_coefficients.gamma(k))
+    for x in np.concatenate([rng.normal(size=20) * 10.0 ** rng.uniform(-300, 300, 20),
+                             [-1.0, 1.0, -5e-324, 0.0]]):
+        worst = Fraction(float(x)) * (1 + g if x >= 0 else 1 - g)
+        assert Fraction(_certify._up(x, k)) >= worst, x
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_bounded_eps_with_constants_is_not_beaten_by_a_point_of_the_box(seed):
+    """``1 - x / 1000 < 0`` and its kind, ``F(x) = a - b x`` (1 x 1, strict): the best
+    margin over the box is exactly ``|b| - a`` (at ``x = sign b``), with the floats ``a``
+    and ``b`` as given, so the bounded certificate's eps (negative here) is at least
+    that, in exact arithmetic. With several coordinates and blocks the margin of the
+    corner ``x_j = sign(sum)`` is a lower bound of the best."""
+    rng = np.random.default_rng(300 + seed)
+    if seed < 10:
+        a, b = 1.0, [1 / 1000, 1 / 3, 1 / 7, 0.1, 2 / 3, 1e-9, 1 / 1024, 0.999, 1e-3,
+                     3e-5][seed]
+        tensors = [np.array([[[a]], [[-b]]])]
+        corner = np.array([1.0])
+    else:
+        nx = int(rng.integers(1, 4))
+        col = rng.uniform(-1, 1, size=nx) / rng.integers(2, 2000)
+        tensors = [np.concatenate([[[[rng.uniform(0.5, 2.0)]]],
+                                   col[:, None, None] * rng.uniform(0.5, 2.0)])
+                   for _ in range(int(rng.integers(1, 3)))]
+        corner = None
+    coef = coefficients(tensors)
+    for z in (np.ones(coef.nrows), rng.uniform(0.1, 3.0, size=coef.nrows)):
+        eps, _ = _certify._bounded(coef, z)
+        assert np.isfinite(eps)
+        if corner is not None:
+            c = [Fraction(float(v)) for v in tensors[0][:, 0, 0]]
+            best = -(c[0] + sum(Fraction(float(xj)) * cj for xj, cj in zip(corner, c[1:])))
+            assert Fraction(eps) >= best, (a, b, eps, float(best))
+        else:
+            # every point's margin (min over blocks of -F_k(x)) is at most eps
+            for x in rng.uniform(-1, 1, size=(50, coef.nx)):
+                margin = min(-(Fraction(float(t[0, 0, 0])) + sum(
+                    Fraction(float(xj)) * Fraction(float(t[1 + j, 0, 0]))
+                    for j, xj in enumerate(x))) for t in tensors)
+                assert Fraction(eps) >= margin
+
+
+# -- underflow in the symmetrisation (issue 39) ---------------------------------------------
+
+ETA = 2.0 ** -1074
+
+
+def test_a_subnormal_entry_is_kept_with_its_error():
+    """``(c_ij + c_ji) / 2`` of subnormals rounds (``eta / 2`` is a tie, rounded to 0):
+    the entry is kept (not dropped) and ``err`` covers the exact value."""
+    rng = np.random.default_rng(7)
+    c = np.zeros((2, 3, 3))
+    c[1][0, 1] = ETA
+    c[1][1, 2] = 3 * ETA
+    c[1][2, 0] = -5 * ETA
+    c[0][0, 2] = 7 * ETA
+    c[1][0, 0] = rng.normal()  # one normal coefficient beside them
+    coef = coefficients([c])
+    ii, jj, _ = _coefficients.svec_index(3)
+    for col, (H, err) in enumerate([(coef.h0, coef.err0),
+                                    (coef.H[:, 0], np.asarray(coef.err)[:, 0])]):
+        for row, (i, j) in enumerate(zip(ii, jj, strict=True)):
+            exact_value = (Fraction(float(c[col][i, j])) + Fraction(float(c[col][j, i]))) / 2
+            assert abs(Fraction(float(H[row])) - exact_value) <= Fraction(float(err[row]))
+            if exact_value != 0:  # kept, with a positive bound
+                assert err[row] > 0
+
+
+def test_contrived_subnormal_system_is_not_certified_infeasible():
+    """``F(x) = [[-1, 2], [2, -1]] + x [[0, eta], [0, 0]] < 0``: the symmetric part of
+    the coefficient of ``x`` is ``2^-1075`` (not a float), and ``x = -2^1076`` solves
+    the exact system (``F = -I``). Before, the entry was dropped and the system
+    certified infeasible, exactly; now no certificate holds."""
+    import cvxpy as cp
+
+    import tsfuzzy as tsf
+
+    C = np.array([[-1.0, 2.0], [2.0, -1.0]])
+    E = np.array([[0.0, ETA], [0.0, 0.0]])
+    x = cp.Variable(name="x")
+    v = tsf.certify_lmis([C + x * E])
+    assert v.verdict != "infeasible", v.message
+    coef = coefficients([np.stack([C, E])])
+    for Z in ([np.array([[1.0, 0.9], [0.9, 1.0]])], [np.eye(2)], [np.ones((2, 2))]):
+        cert = _certify.farkas(coef, Z, margin_tol=MARGIN_TOL)
+        assert not cert.certified, cert

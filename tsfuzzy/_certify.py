@@ -3,12 +3,43 @@
 A design's verdict is decided here, from numbers only, never from a solver's status:
 
 * **feasible**: the LMI blocks re-evaluated with numpy at the returned decision
-  variables (:func:`evaluate`, :func:`margins`) pass the acceptance rule
-  (:func:`accept`: every strict block's largest eigenvalue below ``-margin_tol``, every
-  other block's at most ``tol``);
+  variables pass the acceptance rule (:func:`accept`: every strict block's largest
+  eigenvalue below ``-margin_tol``, every other block's at most ``tol``), *proven* for
+  the exact blocks at those numbers (see "The feasible half" below);
 * **infeasible**: a *Farkas certificate* built from the solver's dual multipliers
   (:func:`farkas`) proves that no decision variables make the blocks negative definite;
 * **undecided**: neither.
+
+The feasible half
+-----------------
+The blocks are evaluated in floating point at the returned numbers, ``Y`` (the
+symmetric part), together with a proven entrywise bound of ``|Y - F|``, ``F`` the block
+in exact arithmetic on the given floats and on the returned numbers:
+
+* from coefficients (``Coefficients.eigenvalue_bounds``): ``Y = H x + h0``, within
+  ``gamma(nx + 1) (|H| |x| + |h0|) + err |x| + err0`` plus ``eta`` terms for underflow
+  (``err`` the coefficients' own bound, below);
+* from the block functions (:func:`evaluate_rounded`): run on
+  :class:`~tsfuzzy._coefficients.Rounded` matrices, which carry, beside each float
+  matrix, its absolute-value evaluation ``a``, its rounding depth ``d`` and an absolute
+  underflow term ``b`` (the rules of ``Affine``, below), so that
+  ``|Y - F| <= gamma(d + 1) (a + a') / 2 + 2 (b + eta)`` (the ``+ 1`` and ``eta`` for
+  the symmetrisation).
+
+The spectral norm of the error is at most the sum of that bound over the block's
+entries, ``e``. Then :func:`~tsfuzzy._coefficients.eigenvalue_upper_bounds` proves an upper bound
+of ``lambda_max(F)``: with ``lambda`` the float eigenvalue of ``eigvalsh`` (only a
+suggestion) and ``d = fl(lambda + t)`` (``t`` a slack above its error), a
+floating-point Cholesky factorisation of ``M = fl(d I - Y)`` that runs to the end gives
+``lambda_min(M) > -rho`` (Rump's bound on ``M``'s diagonal, the same as his test
+below); ``d I - Y`` differs from ``M`` only by the rounding of its diagonal; so
+``lambda_max(F) < d + rho + u max M_ii + eta + e``, rounded upward. :func:`accept`
+compares these bounds (not the float eigenvalues, which are only reported) with
+``-margin_tol * scale`` and ``tol``: *feasible* is a proof that the exact blocks at the
+returned numbers are negative definite (strict) with the margin asked, and ``<= tol``
+(the others), resting on IEEE double arithmetic (round to nearest, no overflow) and the
+given floats, with the assumptions listed at the end. The bound exceeds the float
+eigenvalue by about ``1e-15`` of the block's size.
 
 The Farkas certificate
 ----------------------
@@ -95,18 +126,30 @@ certificate holds for the original blocks with ``eps / lambda_min(V' V)``, bound
 
 **The verdict rule.** ``"infeasible"`` needs an exact certificate, or a bounded one with
 homogeneous blocks and ``eps < margin_tol``. The feasible half (:func:`accept`) asks every
-strict block's largest eigenvalue to be ``< -margin_tol max(1, ||x||_inf)``: with the
-bounded certificate's statement, the two can never both hold. A bounded certificate of
-blocks with constant terms speaks only of the box and decides nothing (``"undecided"``,
-its ``eps`` reported).
+strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)``: with
+the bounded certificate's statement, the two can never both hold. A bounded certificate
+of blocks with constant terms speaks only of the box and decides nothing
+(``"undecided"``, its ``eps`` reported). Every bound is rounded towards the side it
+bounds, for either sign (:func:`_up` for sums, norms, products and quotients;
+differences rounded one operation at a time, :func:`_sub_up`, :func:`_sub_down`).
 
-**What is assumed** beyond IEEE double arithmetic (round to nearest, no overflow;
-underflow is covered by absolute terms) and the given floats: that each data entry the
-package forms from them is one or two roundings away from the exact product
-(``DATA_ROUNDINGS``); and that numpy's matrix products and
-Cholesky factorisation satisfy the standard error model (any order of summation,
-fused multiply-adds allowed), which Rump's and Higham's bounds presuppose. Where
-neither kind holds the verdict is "undecided", never "infeasible".
+**Underflow.** A sum of floats is exact below the normal range, a product or a halving
+rounds there by up to ``eta / 2`` (``eta = 2^-1074``) instead of ``u`` times its value.
+The symmetrisation of the coefficients (``(c_ij + c_ji) / 2``) keeps every entry whose
+inputs are nonzero and, where the halving may underflow, raises its absolute-value
+evaluation so that ``err`` covers ``eta / 2`` (``UNDERFLOW_FLOOR`` in
+``tsfuzzy._coefficients``); ``err`` itself, and every norm and residual here, carry
+``eta`` terms; the evaluation of a block at numbers carries ``b``, above.
+
+**What is assumed** beyond IEEE double arithmetic (round to nearest, no overflow) and the
+given floats: that each data entry the package forms from them is one or two roundings
+away from the exact product (``DATA_ROUNDINGS``), without underflow in forming it, and
+that no product formed in evaluating a design's coefficients on ``Affine`` matrices (or
+in a ``CoefficientMap``) underflows (up to three data entries multiply there, so the data
+would need entries below about ``1e-100``); and that numpy's matrix products, eigenvalues (a suggestion only) and
+Cholesky factorisation satisfy the standard error model (any order of summation, fused
+multiply-adds allowed), which Rump's and Higham's bounds presuppose. Where neither kind
+holds the verdict is "undecided", never "infeasible".
 """
 
 from __future__ import annotations
@@ -122,9 +165,16 @@ from . import methods as _methods
 from ._coefficients import (
     Affine,
     Coefficients,
+    Rounded,
+    all_positive_definite,
     decision_vector,
+    eigenvalue_upper_bounds,
+    float_eigenvalues,
     gamma,
     np_bmat,
+    rounded_bmat,
+    rounded_bounds,
+    rump_shift,
     svec_index,
     variable_layout,
 )
@@ -174,43 +224,163 @@ def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
     return method.blocks(V, data, np_bmat)
 
 
+def evaluate_rounded(method: _methods.Method, values: dict, data: dict, r: int, n: int,
+                     m: int) -> dict[str, list]:
+    """Every block of ``method`` at numpy values, by family, as
+    :class:`~tsfuzzy._coefficients.Rounded` matrices: the floats :func:`evaluate`
+    computes, with a bound of their rounding."""
+    memo: dict = {}  # this evaluation's constants (Rounded), dropped with it
+    V = {k: ([Rounded(np.asarray(x, dtype=float), memo=memo) for x in v]
+             if isinstance(v, list) else Rounded(np.asarray(v, dtype=float), memo=memo))
+         for k, v in as_lists(values, method.variables(r, n, m)).items()}
+    return method.blocks(V, data, rounded_bmat)
+
+
+def _size_groups(blocks: list[tuple[BlockLabel, Any]]) -> list[tuple[list[int], Any]]:
+    """The blocks of each size: ``(indices, (Y, e))`` with the symmetric parts and the
+    bounds of their rounding (:func:`~tsfuzzy._coefficients.rounded_bounds`)."""
+    by_size: dict[int, list[int]] = {}
+    for k, (_, G) in enumerate(blocks):
+        by_size.setdefault(G.shape[0], []).append(k)
+    return [(idx, rounded_bounds([blocks[k][1] for k in idx])) for idx in by_size.values()]
+
+
+def proven_margins(blocks: list[tuple[BlockLabel, Any]]
+                   ) -> tuple[dict[BlockLabel, float], dict[BlockLabel, float]]:
+    """``(margins, bounds)``: the float largest eigenvalue of the symmetric part of every
+    block, and a proven upper bound of the exact block's
+    (:func:`~tsfuzzy._coefficients.rounded_bounds` bounds the rounding of the float
+    blocks, :func:`~tsfuzzy._coefficients.eigenvalue_upper_bounds` proves the
+    eigenvalue bound), one batch per block size."""
+    groups = _size_groups(blocks)
+    top, mu = np.empty(len(blocks)), np.empty(len(blocks))
+    for (idx, _), (lam, bound) in zip(groups, eigenvalue_upper_bounds(
+            [Y for _, (Y, _) in groups], [e for _, (_, e) in groups]), strict=True):
+        top[idx], mu[idx] = lam, bound
+    labels = [label for label, _ in blocks]
+    return (dict(zip(labels, top.tolist(), strict=True)),
+            dict(zip(labels, mu.tolist(), strict=True)))
+
+
 # -- blocks as affine functions of the decision coordinates -----------------------------
+
+class Margins:
+    """Every block's largest eigenvalue at a point, and (when first asked) a proven upper
+    bound of each exact block's.
+
+    Attributes
+    ----------
+    blocks : dict
+        The float largest eigenvalue of every block, labelled (with its family when the
+        method has several).
+    families : dict
+        The largest per family.
+    """
+
+    def __init__(self, blocks: dict, families: dict,
+                 prove: Callable[[], tuple[dict, dict]]) -> None:
+        self.blocks = blocks
+        self.families = families
+        self._prove = prove
+        self._bounds: tuple[dict, dict] | None = None
+
+    def bounds(self) -> tuple[dict, dict]:
+        """``(block_bounds, family_bounds)``: proven upper bounds of the exact blocks'
+        largest eigenvalues, by label, and the largest per family (computed once)."""
+        if self._bounds is None:
+            self._bounds = self._prove()
+        return self._bounds
+
+    @property
+    def block_bounds(self) -> dict:
+        """Proven upper bounds of the exact blocks' largest eigenvalues, by label."""
+        return self.bounds()[0]
+
+    @property
+    def family_bounds(self) -> dict:
+        """The largest of :attr:`block_bounds` per family."""
+        return self.bounds()[1]
+
+
+def _by_label(labels: list, top: np.ndarray) -> dict:
+    return dict(zip(labels, top.tolist(), strict=True))
+
 
 def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n: int,
                    m: int, coefficients: Coefficients | None = None,
-                   x: np.ndarray | None = None) -> tuple[dict, dict]:
-    """``(block_margins, family_margins)``: every block's largest eigenvalue at
-    ``values``, labelled (with its family when the method has several), and the
-    largest per family.
+                   x: np.ndarray | None = None) -> Margins:
+    """Every block's largest eigenvalue at ``values`` and, when first asked, a proven
+    upper bound of the exact block's (:class:`Margins`).
 
-    With ``coefficients`` (the blocks of a one-family method at ``data``, as
-    ``Coefficients.of_method`` or a :class:`CoefficientMap` gives them) the blocks
-    are evaluated from them (``Coefficients.top_eigenvalues``), the same numbers up
-    to rounding and faster in a sweep; otherwise the block functions are evaluated.
-    ``x`` is ``values`` as a decision vector, when the caller has it.
+    The bounds hold in exact arithmetic on the given floats and on ``values``: the float
+    eigenvalue plus the proven rounding of forming the block and of the eigenvalue,
+    about ``1e-15`` of the block's size above it (the eigenvalues are computed once;
+    the rounding bounds and the proof only when asked, as :func:`accept` does once the
+    float margins pass). With ``coefficients`` (the blocks of a one-family method at
+    ``data``, as ``Coefficients.of_method`` or a :class:`CoefficientMap` gives them)
+    the blocks are evaluated from them (``Coefficients.blocks_at``,
+    ``Coefficients.rounding_at``), faster in a sweep; otherwise the block functions are
+    evaluated on :class:`~tsfuzzy._coefficients.Rounded` matrices
+    (:func:`evaluate_rounded`). ``x`` is ``values`` as a decision vector, when the
+    caller has it.
     """
     if (coefficients is not None and len(method.strict) == 1
             and bool(np.all(coefficients.strict))):  # one family, every block strict
+        coef = coefficients
         if x is None:
             x = decision_vector(values, method.variables(r, n, m))
-        top = coefficients.top_eigenvalues(x)
-        blocks = {lab: float(v) for lab, v in zip(coefficients.labels, top, strict=True)}
-        return blocks, {method.strict[0]: max(blocks.values())}
-    families = evaluate(method, values, data, r, n, m)
+        stacks = coef.blocks_at(x)
+        lams = [float_eigenvalues(S) for S in stacks]
+        top = np.empty(len(coef.sizes))
+        for (idx, _), lam in zip(coef.groups.values(), lams, strict=True):
+            top[idx] = lam[:, -1]
+        fam = method.strict[0]
+
+        def prove_coefficients() -> tuple[dict, dict]:
+            e = coef.rounding_at(x)
+            mu = np.empty(len(coef.sizes))
+            for (idx, _), (_, bound) in zip(coef.groups.values(), eigenvalue_upper_bounds(
+                    stacks, [e[idx] for idx, _ in coef.groups.values()], lams),
+                    strict=True):
+                mu[idx] = bound
+            return _by_label(coef.labels, mu), {fam: float(mu.max())}
+        return Margins(_by_label(coef.labels, top), {fam: float(top.max())},
+                       prove_coefficients)
+    families = evaluate_rounded(method, values, data, r, n, m)
     grouped = len(families) > 1
     blocks_out: dict = {}
     fam_out: dict = {}
+    pending = []
     for fam, blocks in families.items():
-        bm = margins(blocks)
-        blocks_out.update({(lab.in_group(fam) if grouped else lab): v
-                           for lab, v in bm.items()})
-        fam_out[fam] = max(bm.values()) if bm else float("-inf")
-    return blocks_out, fam_out
+        labels = [lab.in_group(fam) if grouped else lab for lab, _ in blocks]
+        groups = _size_groups(blocks)
+        lams = [float_eigenvalues(Y) for _, (Y, _) in groups]
+        top = np.empty(len(blocks))
+        for (idx, _), lam in zip(groups, lams, strict=True):
+            top[idx] = lam[:, -1]
+        blocks_out.update(_by_label(labels, top))
+        fam_out[fam] = float(top.max()) if blocks else float("-inf")
+        pending.append((fam, labels, groups, lams))
+
+    def prove_blocks() -> tuple[dict, dict]:
+        block_bounds, family_bounds = {}, {}
+        for fam, labels, groups, lams in pending:
+            mu = np.empty(len(labels))
+            for (idx, _), (_, bound) in zip(groups, eigenvalue_upper_bounds(
+                    [Y for _, (Y, _) in groups], [e for _, (_, e) in groups], lams),
+                    strict=True):
+                mu[idx] = bound
+            block_bounds.update(_by_label(labels, mu))
+            family_bounds[fam] = float(mu.max()) if labels else float("-inf")
+        return block_bounds, family_bounds
+    return Margins(blocks_out, fam_out, prove_blocks)
 
 
 def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *,
            margin_tol: float, tol: float, status: str | None = None,
-           scale: float = 1.0) -> tuple[bool, float, str]:
+           scale: float = 1.0,
+           bounds: tuple[dict, dict] | Callable[[], tuple[dict, dict]] | None = None,
+           ) -> tuple[bool, float, str]:
     """The acceptance rule of the book: ``(feasible, margin, message)``.
 
     A block of a *strict* family (chapter 4's eq-theo-suff, the baselines, the strict
@@ -221,6 +391,14 @@ def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *
     have it ``<= tol``. ``margin`` is the largest eigenvalue over the strict families;
     ``message`` says which block fails ("" if none). The solver's ``status``, when
     given, is only quoted.
+
+    The rule is a proof when it is applied to proven upper bounds of the exact blocks'
+    largest eigenvalues: ``bounds``, ``(block_bounds, family_bounds)`` as
+    :meth:`Margins.bounds` gives them (or that method, called only once the float
+    margins pass), beside the float margins (which are then quoted only); or the
+    margins themselves when ``bounds`` is None (as ``Coefficients.top_eigenvalues``
+    gives them). A strict block then passes only if its largest eigenvalue is proven
+    ``< -margin_tol * scale``, any other only if proven ``<= tol``.
     """
     quoted = f" with solver status {status}" if status is not None else ""
     strict = [f for f in family_margins if f in method.strict]
@@ -246,7 +424,35 @@ def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *
         return False, margin, ("not certified feasible: " + ", ".join(
             f"{f} margin {v}" for f, v in zip(loose, shown, strict=True))
             + f" > tol = {tol_s}" + (f" (solver status {status})" if quoted else ""))
+    if bounds is not None:
+        ok, message = _proven(method, strict, bounds() if callable(bounds) else bounds,
+                              margin_tol * scale, tol, quoted)
+        if not ok:
+            return False, margin, message
     return True, margin, ""
+
+
+def _proven(method: _methods.Method, strict: list, bounds: tuple[dict, dict],
+            need: float, tol: float, quoted: str) -> tuple[bool, str]:
+    """Whether the proven bounds pass the acceptance rule (:func:`accept`, whose float
+    margins passed it), and a message naming the first block that does not."""
+    block_bounds, family_bounds = bounds
+
+    def family(label: BlockLabel) -> str:
+        return label.group if label.group is not None else method.strict[0]
+
+    for f, v in family_bounds.items():
+        ok = v < -need if f in strict else v <= tol
+        if not ok:
+            worst = max((lab for lab in block_bounds if family(lab) == f),
+                        key=block_bounds.get)
+            v_s, need_s = comparable(v, -need if f in strict else tol)
+            rule = f"< {need_s}" if f in strict else f"<= tol = {need_s}"
+            return False, (f"not certified feasible: the largest LMI eigenvalue of block "
+                           f"{worst} passes in floating point, but it is proven only "
+                           f"below {v_s} (the rounding of the block and of its "
+                           f"eigenvalue added){quoted}; feasibility needs {rule}")
+    return True, ""
 
 
 class Primal(NamedTuple):
@@ -273,9 +479,10 @@ def primal(method: _methods.Method, values: dict, data: dict, r: int, n: int, m:
     if not method.local:  # homogeneous blocks: the margin is compared at |x| <= 1
         x = decision_vector(values, method.variables(r, n, m))
         scale = max(1.0, float(np.abs(x).max())) if x.size else 1.0
-    blocks, families = family_margins(method, values, data, r, n, m, coefficients, x)
+    found = family_margins(method, values, data, r, n, m, coefficients, x)
+    blocks, families = found.blocks, found.families
     ok, margin, message = accept(method, blocks, families, margin_tol=margin_tol,
-                                 tol=tol, status=status, scale=scale)
+                                 tol=tol, status=status, scale=scale, bounds=found.bounds)
     try:
         gains = method.recover(values, r, n, m)
     except np.linalg.LinAlgError:
@@ -292,35 +499,54 @@ def _undecided(message: str, **numbers: Any) -> FarkasCertificate:
 
 
 def _up(x: float, k: int = 4) -> float:
-    """``x`` (a sum or norm of ``k`` or fewer nonnegative float terms) rounded upward:
-    times ``1 + gamma(k + 2)``, which covers the rounding of its evaluation."""
-    return float(x) * (1.0 + gamma(k + 2))
+    """An upper bound of the exact number ``y`` whose floating-point evaluation is ``x``,
+    when that evaluation has a relative error of at most ``gamma(k)`` (a sum or norm of
+    ``k`` or fewer nonnegative terms, a product or quotient of such numbers, of either
+    sign): ``x (1 + gamma(k + 2))`` for ``x >= 0``, ``x (1 - gamma(k + 2))`` for
+    ``x < 0`` (towards ``+inf`` for both signs), then to the next float above. A
+    difference has no such relative bound (cancellation): :func:`_sub_up` rounds those.
+    """
+    g = gamma(k + 2)
+    x = float(x)
+    return math.nextafter(x * (1.0 + g) if x >= 0 else x * (1.0 - g), math.inf)
 
 
-def _rump_shift(Z: np.ndarray) -> np.ndarray:
-    """Shifts ``c`` (one per matrix of the stack ``Z``) such that a floating-point
-    Cholesky factorisation of ``Z - c I`` that runs to the end proves ``Z`` positive
-    definite (Rump 2006, plus the rounding of forming ``Z - c I``)."""
-    s = Z.shape[-1]
-    g = (s + 1) * _U / (1 - (s + 1) * _U)
-    diag = np.abs(np.diagonal(Z, axis1=-2, axis2=-1))
-    top = diag.max(axis=-1)
-    return (g / (1 - g)) * diag.sum(axis=-1) * 1.01 + 2 * _U * top \
-        + 4 * s * (2 * (s + 2) + top) * _ETA
+def _add_up(a: float, b: float) -> float:
+    """``a + b`` rounded upward (round to nearest is within half a unit of the last
+    place, so the next float above is above the exact sum)."""
+    return math.nextafter(float(a) + float(b), math.inf)
 
 
-def _all_pd(Z: np.ndarray, shift: float | np.ndarray) -> bool:
-    """True if every ``Z[k] - shift I`` of the stack is proven positive definite."""
-    c = shift + _rump_shift(Z)
-    s = Z.shape[-1]
-    # Z - c I, formed on the diagonal only (off it, Z - c 0 is Z: the same floats)
-    Zs = np.array(Z, dtype=float).reshape(-1, s * s)
-    Zs[:, ::s + 1] -= np.reshape(c, (-1, 1))
-    try:
-        np.linalg.cholesky(Zs.reshape(-1, s, s))
-    except np.linalg.LinAlgError:
-        return False
-    return True
+def _sub_up(a: float, b: float) -> float:
+    """``a - b`` rounded upward."""
+    return math.nextafter(float(a) - float(b), math.inf)
+
+
+def _sub_down(a: float, b: float) -> float:
+    """``a - b`` rounded downward."""
+    return math.nextafter(float(a) - float(b), -math.inf)
+
+
+#: Below this largest entry no square in :func:`_norm_up` can overflow.
+_NO_OVERFLOW = 1e150
+
+
+def _norm_up(v: np.ndarray, w: np.ndarray | None = None) -> float:
+    """An upper bound of ``sqrt(sum_i w_i v_i^2)`` for ``v >= 0`` and weights
+    ``0 <= w <= 2`` (1 if omitted): each square that may underflow is covered by
+    ``eta``, and ``v`` is scaled by its largest entry if a square could overflow
+    (``sqrt`` and the sum's rounding by :func:`_up`)."""
+    v = np.asarray(v, dtype=float).ravel()
+    scale = float(v.max(initial=0.0))
+    if not scale > 0:
+        return 0.0
+    if scale > _NO_OVERFLOW:
+        v = v / scale  # <= 1; each within u of its value, or eta / 2 below normal
+    else:
+        scale = 1.0
+    sq = float(v @ v if w is None else (np.asarray(w, dtype=float).ravel() * v) @ v)
+    sq = _up(sq, v.size + 2) + 8 * v.size * _ETA
+    return _up(scale * _up(math.sqrt(sq), 4), 2)
 
 
 def _smat_stack(rows: np.ndarray, s: int, weighted: bool = True) -> np.ndarray:
@@ -392,7 +618,7 @@ def _constant(coef: Coefficients, zh: np.ndarray) -> tuple[float, float]:
     c = float(coef.h0 @ wz)
     bound = gamma(coef.nrows) * float(np.abs(coef.h0) @ np.abs(wz)) \
         + float(coef.err0 @ np.abs(wz))
-    return c, _up(bound, coef.nrows) + abs(c) * gamma(coef.nrows)
+    return c, _add_up(_up(bound, coef.nrows), _up(abs(c) * gamma(coef.nrows), 1))
 
 
 def _smallest_singular(H: Any, wt: np.ndarray, err: Any,
@@ -418,15 +644,17 @@ def _smallest_singular(H: Any, wt: np.ndarray, err: Any,
     aH = abs(H)
     rows = np.asarray(aH.T @ (wt * np.asarray(aH @ np.ones(H.shape[1])).ravel())).ravel()
     g = _up(gamma(H.shape[0] + 1) * float(rows.max()), H.shape[0] + H.shape[1])
-    sq = err.multiply(err).multiply(wt[:, None]).sum() if sparse.issparse(err) else \
-        float((err ** 2 * wt[:, None]).sum())
-    e = _up(math.sqrt(float(sq)), err.shape[0] * err.shape[1])
+    if sparse.issparse(err):
+        err = sparse.csr_matrix(err)
+        e = _norm_up(err.data, wt[np.repeat(np.arange(err.shape[0]), np.diff(err.indptr))])
+    else:
+        e = _norm_up(err, np.repeat(wt, err.shape[1]))
     s2 = 0.5 * float(lam[0]) - g
     if not s2 > 0:
         return 0.0
-    if not _all_pd(G[None], s2 + g):
+    if not all_positive_definite(G[None], _add_up(s2, g)):
         return 0.0
-    return max(float(np.sqrt(s2)) * (1 - 4 * _U) - e, 0.0)
+    return max(_sub_down(float(np.sqrt(s2)) * (1 - 4 * _U), e), 0.0)
 
 
 def _gram(H: Any, wt: np.ndarray) -> np.ndarray:
@@ -505,8 +733,7 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
     zp = zp / total
     numbers: dict[str, Any] = {"dependencies": int(len(used) - len(cols))}
     r, rb = _pairing(coef, zp)
-    rho = _up(float(np.linalg.norm(r[cols])), len(cols)) \
-        + _up(float(np.linalg.norm(rb[cols])), len(cols))
+    rho = _add_up(_norm_up(np.abs(r[cols])), _norm_up(rb[cols]))
     numbers["residual"] = float(np.linalg.norm(r[cols]))
     s_min = _smallest_singular(B, coef.wt, _columns(coef.err, cols),
                                gram[:2] if gram is not None else None)
@@ -521,7 +748,7 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
     for s, (idx, rows) in coef.groups.items():
         stack = _smat_stack(zp[rows], s, weighted=False)
         min_eig = min(min_eig, float(np.linalg.eigvalsh(stack)[:, 0].min()))
-        proven = proven and _all_pd(stack, delta)
+        proven = proven and all_positive_definite(stack, delta)
         for k, Z in zip(idx, stack, strict=True):
             mults[k] = Z
     numbers["min_eig"] = min_eig
@@ -532,9 +759,9 @@ def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
                                 f"plus rounding)")
     if bool(coef.habs0.any()):
         c, cb = _constant(coef, zp)
-        h0n = _up(float(np.sqrt(((coef.h0 ** 2 + coef.err0 ** 2) * coef.wt).sum())) * 2,
-                  coef.nrows)
-        lower = c - cb - delta * h0n
+        # ||h0_exact||_F <= || |h0| + err0 ||_F (weights 1 and 2)
+        h0n = _norm_up(_up(1.0, 1) * (np.abs(coef.h0) + coef.err0), coef.wt)
+        lower = _sub_down(_sub_down(c, cb), _up(delta * h0n, 1))
         numbers["constant"] = lower
         if lower < 0:
             return False, numbers, "the constant terms are not proven nonnegative"
@@ -561,10 +788,10 @@ def _bounded(coef: Coefficients, zh: np.ndarray) -> tuple[float, tuple]:
         Z = _smat_stack(zh[rows], s, weighted=False)
         lam = np.linalg.eigvalsh(Z)[:, 0]
         top = np.abs(np.diagonal(Z, axis1=1, axis2=2)).max(axis=1)
-        shift = np.maximum(-lam, 0.0) * (1 + 1e-6) + _rump_shift(Z) * 2 + 1e-15 * top
+        shift = np.maximum(-lam, 0.0) * (1 + 1e-6) + rump_shift(Z) * 2 + 1e-15 * top
         for _ in range(3):
             Zs = Z + shift[:, None, None] * np.eye(s)
-            if _all_pd(Zs, 0.0):
+            if all_positive_definite(Zs, 0.0):
                 break
             shift = 2 * shift + 1e-15 * top + _ETA
         else:
@@ -572,20 +799,26 @@ def _bounded(coef: Coefficients, zh: np.ndarray) -> tuple[float, tuple]:
         ii, jj, _ = svec_index(s)
         shifted[rows] = Zs[:, ii, jj]
         stacks[s] = Zs
-    T = float((coef.wt * shifted)[coef.diag & np.repeat(coef.strict, np.diff(coef.offsets))]
-              .sum()) * (1 - gamma(coef.nrows))
-    if not T > 0:
+    # T, the strict blocks' exact trace (a sum of positive floats), from below and above
+    trace = float((coef.wt * shifted)[coef.diag & np.repeat(coef.strict,
+                                                            np.diff(coef.offsets))].sum())
+    T_low = math.nextafter(trace * (1 - gamma(coef.nrows + 1)), -math.inf)
+    T_high = _up(trace, coef.nrows)
+    if not T_low > 0:
         return float("inf"), ()
     r, rb = _pairing(coef, shifted)
     total = _up(float(np.abs(r).sum() + rb.sum()), 2 * len(r))
     if bool(coef.habs0.any()):
         c, cb = _constant(coef, shifted)
-        total = _up(total - (c - cb), 2)
+        total = _sub_up(total, _sub_down(c, cb))  # sum |r_j| - c0, from above
     mults: list[Any] = [None] * len(coef.sizes)
     for s, (idx, _) in coef.groups.items():
         for k, Z in zip(idx, stacks[s], strict=True):
-            mults[k] = Z / T
-    return _up(total / T, 2), tuple(zip(coef.labels, mults, strict=True))
+            mults[k] = Z / trace
+    # eps = total / T from above: a smaller T for a positive total, a larger one for a
+    # negative total (the blocks with constant terms)
+    return _up(total / (T_low if total >= 0 else T_high), 1), \
+        tuple(zip(coef.labels, mults, strict=True))
 
 
 def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
@@ -660,9 +893,12 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
     if reduced is not None:
         rproject = _projector(rcoef, _used(rcoef))
         e, mu = _bounded(rcoef, rproject(rzh))
-        shrink = min(_gram_floor(V) for V in bases.values())
+        # F <= -m I gives V' F V <= -m V' V: below lambda_min(V' V) m for m >= 0, below
+        # lambda_max(V' V) m for m < 0 (then e < 0)
+        shrink = (min(_gram_bounds(V)[0] for V in bases.values()) if e >= 0 else
+                  max(_gram_bounds(V)[1] for V in bases.values()))
         if shrink > 0 and e / shrink < eps:
-            eps, from_reduced = _up(e / shrink, 2), True
+            eps, from_reduced = _up(e / shrink, 1), True
             mults = tuple((label, np.zeros((s, s)) if label not in bases else
                            bases[label] @ dict(mu)[label] @ bases[label].T)
                           for label, s in zip(coef.labels, coef.sizes, strict=True))
@@ -733,13 +969,15 @@ def _reduced(coef: Coefficients, zh: np.ndarray) -> tuple | None:
     return rcoef, rz / rcoef.w, bases
 
 
-def _gram_floor(V: np.ndarray) -> float:
-    """A proven lower bound of ``lambda_min(V' V)`` for a float matrix ``V`` with nearly
-    orthonormal columns: ``1 - ||fl(V' V) - I||_F`` less the rounding of the product."""
+def _gram_bounds(V: np.ndarray) -> tuple[float, float]:
+    """Proven bounds ``(low, high)`` of the eigenvalues of ``V' V`` for a float matrix
+    ``V`` with nearly orthonormal columns: ``1 -+ (||fl(V' V) - I||_F`` plus the rounding
+    of the product), rounded outward."""
     G = V.T @ V
     off = _up(float(np.linalg.norm(G - np.eye(G.shape[0]))), G.size)
-    rounding = gamma(V.shape[0]) * float((np.abs(V).T @ np.abs(V)).sum())
-    return 1.0 - off - _up(rounding, G.size)
+    rounding = _up(gamma(V.shape[0]) * float((np.abs(V).T @ np.abs(V)).sum()), G.size)
+    spread = _add_up(off, rounding)
+    return _sub_down(1.0, spread), _add_up(1.0, spread)
 
 
 def exact_dependencies(method: _methods.Method, data: dict, r: int, n: int,

@@ -34,14 +34,170 @@ def np_bmat(rows: list[list[np.ndarray]]) -> np.ndarray:
 #: values: none). Every constant that enters a block is counted with this many.
 DATA_ROUNDINGS = 2
 _U = np.finfo(float).eps / 2  # unit round-off
+_ETA = 2.0 ** -1074           # smallest positive subnormal
+#: Below this magnitude a product or a halving may round with an absolute error (up
+#: to ``_ETA / 2``) instead of a relative one: the bottom of the normal range, twice.
+_TINY = 2.0 ** -1021
 #: Relative inflation of every rounding bound: covers the rounding of the bound's own
 #: evaluation (the absolute values and the product with gamma) while ``depth u < 1e-7``.
 ERR_SAFETY = 1.0 + 1e-6
+#: Added to the absolute-value evaluation of a coefficient whose symmetrisation
+#: ``(c_ij + c_ji) / 2`` may underflow: ``gamma(1)`` times it is ``4 eta``, above the
+#: halving's absolute error (at most ``eta / 2``, ``eta = 2^-1074``).
+UNDERFLOW_FLOOR = 4 * 2.0 ** -1074 / (_U / (1 - _U))
 
 
 def gamma(k: int) -> float:
     """Higham's ``gamma_k = k u / (1 - k u)``, ``u = 2^-53`` (valid for ``k u < 1``)."""
     return k * _U / (1 - k * _U)
+
+
+# -- proofs of definiteness in floating point -------------------------------------------
+
+@functools.lru_cache(maxsize=64)
+def rump_coefficients(s: int) -> tuple[float, float, float]:
+    """``(p, q, r)`` of Rump's bound (BIT 46, 2006) for a floating-point Cholesky
+    factorisation of an ``s x s`` float matrix ``M``: if it runs to the end,
+    ``lambda_min(M) > -(p sum_i |M_ii| + q max_i |M_ii| + r)`` (the rounding of the
+    factorisation, underflow included; ``p`` with 1 % added)."""
+    g = (s + 1) * _U / (1 - (s + 1) * _U)
+    return g / (1 - g) * 1.01, 4 * s * _ETA, 8 * s * (s + 2) * _ETA
+
+
+def rump_constant(trace: Any, top: Any, s: int) -> Any:
+    """Rump's bound (:func:`rump_coefficients`) for a diagonal with
+    ``sum |M_ii| <= trace`` and ``max |M_ii| <= top``."""
+    p, q, r = rump_coefficients(s)
+    return p * trace + q * top + r
+
+
+def rump_shift(Z: np.ndarray) -> np.ndarray:
+    """Shifts ``c`` (one per matrix of the stack ``Z``) such that a floating-point
+    Cholesky factorisation of ``Z - c I`` that runs to the end proves ``Z`` positive
+    definite (:func:`rump_constant`, plus ``2 u max |Z_ii|`` for the rounding of forming
+    ``c`` and ``Z - c I``)."""
+    s = Z.shape[-1]
+    diag = np.abs(np.diagonal(Z, axis1=-2, axis2=-1))
+    top = diag.max(axis=-1)
+    return rump_constant(diag.sum(axis=-1), top, s) + 2 * _U * top
+
+
+def all_positive_definite(Z: np.ndarray, shift: float | np.ndarray) -> bool:
+    """True if every ``Z[k] - shift I`` of the stack (``shift >= 0``, a float or one per
+    matrix) is proven positive definite: Rump's test (S. M. Rump, "Verification of
+    positive definiteness", BIT 46, 2006), a Cholesky factorisation of
+    ``Z - (shift + rump_shift(Z)) I`` that runs to the end."""
+    c = shift + rump_shift(Z)
+    s = Z.shape[-1]
+    # Z - c I, formed on the diagonal only (off it, Z - c 0 is Z: the same floats)
+    Zs = np.array(Z, dtype=float).reshape(-1, s * s)
+    Zs[:, ::s + 1] -= np.reshape(c, (-1, 1))
+    return _factors(Zs.reshape(-1, s, s))
+
+
+def _factors(M: np.ndarray) -> bool:
+    """Whether a floating-point Cholesky factorisation of every matrix of ``M`` runs to
+    the end."""
+    try:
+        np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+#: Tries of :func:`eigenvalue_upper_bounds`, each with a 16 times larger slack.
+BOUND_TRIES = 3
+
+
+def float_eigenvalues(Y: np.ndarray) -> np.ndarray:
+    """The eigenvalues of a stack of symmetric matrices in ascending order
+    (``numpy.linalg.eigvalsh``; ``nan`` if it fails, as on non-finite entries)."""
+    try:
+        return np.linalg.eigvalsh(Y)
+    except np.linalg.LinAlgError:
+        return np.full(Y.shape[:2], np.nan)
+
+
+def eigenvalue_upper_bounds(stacks: list[np.ndarray], errors: list[np.ndarray],
+                            eigenvalues: list[np.ndarray] | None = None,
+                            ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Proven upper bounds of the largest eigenvalues of exact matrices near floats.
+
+    Parameters
+    ----------
+    stacks : list of (k, s, s) ndarray
+        Exactly symmetric floating-point matrices, one stack per size ``s``.
+    errors : list of (k,) ndarray
+        ``e[j] >= ||Y[j] - F_j||_2`` for the exact symmetric matrices ``F_j`` meant
+        (the rounding of forming ``Y``), one array per stack.
+    eigenvalues : list of (k, s) ndarray, optional
+        The stacks' :func:`float_eigenvalues`, when the caller has them.
+
+    Returns
+    -------
+    list of ((k,) ndarray, (k,) ndarray)
+        Per stack, the float largest eigenvalues ``lambda`` (``numpy.linalg.eigvalsh``)
+        and ``mu`` with ``lambda_max(F_j) < mu[j]``, proven. With ``lambda`` the float
+        eigenvalue (a suggestion) and ``d = fl(lambda + t)`` (``t`` a slack above its
+        error and the rounding below), ``M = fl(d I - Y[j])`` is factored by Cholesky;
+        if that runs to the end, ``lambda_min(M) > -rho`` (:func:`rump_constant` on
+        ``M``'s diagonal) and ``d I - Y[j]`` differs from ``M`` on the diagonal only, by
+        at most ``u max |M_ii| + eta``; so ``lambda_max(Y[j]) < d + c`` with ``c = rho +
+        u max |M_ii| + eta``, and ``mu = d + c + e[j]``, rounded upward. ``inf`` where
+        :data:`BOUND_TRIES` slacks fail or ``e[j]`` is infinite, ``nan`` where ``Y[j]``
+        is not finite or ``e[j]`` is nan.
+    """
+    if eigenvalues is None:
+        eigenvalues = [float_eigenvalues(Y) for Y in stacks]
+    return [(lam[:, -1], _upper_bounds(Y.reshape(len(Y), -1), lam, e, Y.shape[-1]))
+            for Y, e, lam in zip(stacks, errors, eigenvalues, strict=True)]
+
+
+def _upper_bounds(flat: np.ndarray, lam: np.ndarray, e: np.ndarray, s: int
+                  ) -> np.ndarray:
+    """:func:`eigenvalue_upper_bounds` of one stack (rows ``flat``), given its float
+    eigenvalues ``lam`` (ascending, one row per matrix)."""
+    k = len(flat)
+    top = lam[:, -1]
+    # the slack: twice Rump's constant of M (its trace is s d - tr Y <= (s + 1) sum
+    # |lambda_i|) and the float eigenvalue's error (taken as s u ||Y||, below s u sum
+    # |lambda_i|); a suggestion only, the factorisation decides (a failure is retried
+    # with 16 times the slack and an absolute term)
+    t = ((2.02 * (s + 1) ** 2 + 2 * s) * _U) * np.abs(lam).sum(axis=1)
+    d = top + t
+    M = -flat
+    M[:, ::s + 1] += d[:, None]  # fl(d - Y_ii)
+    if _factors(M.reshape(k, s, s)):  # every matrix at once (the common case)
+        return _bound_from_factored(M, d, e, s)
+    mu = np.full(k, np.inf)
+    todo = np.arange(k)
+    for _ in range(BOUND_TRIES):
+        passed = np.array([_factors(Mj.reshape(1, s, s)) for Mj in M], dtype=bool)
+        done = todo[passed]
+        mu[done] = _bound_from_factored(M[passed], d[passed], e[done], s)
+        todo = todo[~passed]
+        if not todo.size:
+            break
+        t[todo] = 16 * t[todo] + 64 * s * (s + 2) * _ETA
+        d = top[todo] + t[todo]
+        M = -flat[todo]
+        M[:, ::s + 1] += d[:, None]
+    mu[~np.isfinite(flat).all(axis=1)] = np.nan
+    return mu
+
+
+def _bound_from_factored(M: np.ndarray, d: np.ndarray, e: np.ndarray, s: int
+                         ) -> np.ndarray:
+    """``d + c + e`` rounded upward, for matrices ``M = fl(d I - Y)`` whose Cholesky
+    factorisation ran to the end (:func:`eigenvalue_upper_bounds`): ``c`` is Rump's
+    bound (:func:`rump_coefficients`) with ``max M_ii <= trace M`` (the pivots were
+    positive, so is the diagonal), plus ``u max M_ii + eta`` for the rounding of
+    ``M``'s diagonal; ``c + e`` (nonnegative, a few roundings) is enlarged by
+    ``32 u``, then ``d +`` it is rounded to the next float above."""
+    p, q, r = rump_coefficients(s)
+    grow = 1 + 32 * _U
+    c = ((p + q + _U) * grow) * M[:, ::s + 1].sum(axis=1) + (e * grow + (r + _ETA) * grow)
+    return np.nextafter(d + c, np.inf)
 
 
 class Affine:
@@ -62,7 +218,10 @@ class Affine:
     of exact products of the given floats, each perturbed by at most ``d`` factors
     ``(1 + delta)``, ``|delta| <= u``, so ``|c - c_exact| <= gamma(d) a_exact`` entrywise
     (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., lemma 3.1 and
-    section 3.1); :class:`Coefficients` turns this into its ``err``.
+    section 3.1); :class:`Coefficients` turns this into its ``err``. The relative model
+    assumes that no product underflows (sums are exact there): a product of two data
+    entries below about ``1e-154``, say, would break it (see :class:`Rounded`, which
+    carries an absolute term for it at numbers).
     """
 
     __array_ufunc__ = None  # numpy defers to the reflected operators below
@@ -146,6 +305,169 @@ def affine_bmat(rows: list[list[Any]]) -> Affine:
         return np.concatenate([np.concatenate([lift(x, part) for x in row], axis=2)
                                for row in rows], axis=1)
     return Affine(cat("c"), cat("a"), depth)
+
+
+class Rounded:
+    """A matrix computed in floating point, with a bound on its distance to the exact one.
+
+    The numeric counterpart of :class:`Affine` (the same rules, with the matrix itself in
+    place of its coefficients): the block functions of :mod:`tsfuzzy.lmis`, run on
+    :class:`Rounded` variables at numbers (:func:`rounded_bmat` for ``bmat``), compute
+    each block ``c`` in floating point and beside it ``a``, the same expression on
+    absolute values with every sign dropped, ``d``, the roundings along any path (leaf
+    values 0, data entries ``DATA_ROUNDINGS``, a sum one, a scalar product
+    ``DATA_ROUNDINGS + 1``, a product with a constant of inner dimension ``k``
+    ``DATA_ROUNDINGS + k``), and ``b``, a bound on the absolute error that underflow adds
+    to every entry: a product of floats rounds to within ``u |xy| + eta / 2``
+    (``eta = 2^-1074``; sums are exact in that range), so a scalar product adds
+    ``eta / 2`` to ``|s| b``, a product with ``M`` of inner dimension ``k`` adds
+    ``k eta / 2`` to ``||M|| b`` (the largest row or column sum of ``|M|``). Then
+    ``|c - c_exact| <= gamma(d) a_exact + b`` entrywise, ``c_exact`` the block in exact
+    arithmetic on the given floats (the leaf values and the data, each data entry
+    within ``DATA_ROUNDINGS`` roundings of its exact value and not underflowed in
+    forming it). ``c`` and ``a`` are held stacked, ``ca = [c, a]``, so that a product
+    with a constant ``M`` is one batched product ``[M, |M|] @ [c, a]``; ``c`` is a
+    floating-point evaluation of the blocks as numpy's (any order of summation).
+    """
+
+    __array_ufunc__ = None  # numpy defers to the reflected operators below
+    __slots__ = ("b", "ca", "d", "memo")
+
+    def __init__(self, c: np.ndarray, a: np.ndarray | None = None, d: int = 0,
+                 b: float = 0.0, memo: dict | None = None) -> None:
+        c = np.asarray(c, dtype=float)
+        self.ca = np.stack([c, np.abs(c) if a is None else a])
+        self.d = d
+        self.b = b
+        #: one evaluation's constants by identity, ``id -> [M, [M, |M|], row sums, column
+        #: sums]`` (shared by the matrices of that evaluation; the data do not change
+        #: during it, and the memo goes with it)
+        self.memo = {} if memo is None else memo
+
+    @property
+    def c(self) -> np.ndarray:
+        """The floating-point matrix."""
+        return self.ca[0]
+
+    @property
+    def a(self) -> np.ndarray:
+        """Its absolute-value evaluation."""
+        return self.ca[1]
+
+    def _new(self, ca: np.ndarray, d: int, b: float) -> Rounded:
+        out = object.__new__(Rounded)
+        out.ca, out.d, out.b, out.memo = ca, d, b, self.memo
+        return out
+
+    def _constant(self, M: Any) -> list:
+        """``[M, [M, |M|], None, None]`` for a constant (memoised by identity)."""
+        entry = self.memo.get(id(M))
+        if entry is not None and entry[0] is M:
+            return entry
+        arr = np.asarray(M, dtype=float)
+        if arr.ndim < 2:  # a scalar added to a matrix: broadcast over its entries only
+            arr = arr.reshape((1, 1))
+        entry = [M, np.stack([arr, np.abs(arr)]), None, None]
+        self.memo[id(M)] = entry
+        return entry
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.ca.shape[1:]
+
+    @property
+    def T(self) -> Rounded:
+        return self._new(self.ca.transpose(0, 2, 1), self.d, self.b)
+
+    def __add__(self, other: Any) -> Rounded:
+        if type(other) is Rounded:
+            return self._new(self.ca + other.ca, max(self.d, other.d) + 1,
+                             self.b + other.b)
+        if np.isscalar(other) and other == 0:
+            return self
+        return self._new(self.ca + self._constant(other)[1],
+                         max(self.d, DATA_ROUNDINGS) + 1, self.b)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Rounded:
+        return self._new(self.ca * _FLIP, self.d, self.b)  # [-c, a]: exact
+
+    def __sub__(self, other: Any) -> Rounded:
+        return self + (-other)
+
+    def __rsub__(self, other: Any) -> Rounded:
+        return (-self) + other
+
+    def __mul__(self, s: Any) -> Rounded:
+        s = float(s)
+        ca = self.ca * (s if s >= 0 else _FLIP * -s)  # [s c, |s| a]
+        return self._new(ca, self.d + DATA_ROUNDINGS + 1, abs(s) * self.b + _ETA)
+
+    __rmul__ = __mul__
+
+    def __matmul__(self, M: Any) -> Rounded:
+        entry = self._constant(M)
+        k = entry[1].shape[1]
+        b = k * _ETA
+        if self.b:  # an absolute error carried through: ||M||_1 times it
+            if entry[3] is None:
+                entry[3] = float(entry[1][1].sum(axis=0).max())
+            b += entry[3] * self.b
+        return self._new(self.ca @ entry[1], self.d + DATA_ROUNDINGS + k, b)
+
+    def __rmatmul__(self, M: Any) -> Rounded:
+        entry = self._constant(M)
+        k = entry[1].shape[-1]
+        b = k * _ETA
+        if self.b:  # an absolute error carried through: ||M||_inf times it
+            if entry[2] is None:
+                entry[2] = float(entry[1][1].sum(axis=-1).max())
+            b += entry[2] * self.b
+        return self._new(entry[1] @ self.ca, self.d + DATA_ROUNDINGS + k, b)
+
+
+#: Multiplies ``[c, a]`` into ``[-c, a]``.
+_FLIP = np.array([-1.0, 1.0]).reshape(2, 1, 1)
+
+
+def rounded_bmat(rows: list[list[Any]]) -> Rounded:
+    """``bmat`` of :class:`Rounded` blocks and constant arrays (no rounding)."""
+    parts = [x for row in rows for x in row if type(x) is Rounded]
+    first = parts[0] if parts else Rounded(np.zeros((0, 0)))
+
+    def stacked(x: Any) -> np.ndarray:
+        return x.ca if type(x) is Rounded else first._constant(x)[1]
+
+    ca = np.concatenate([np.concatenate([stacked(x) for x in row], axis=2)
+                         for row in rows], axis=1)
+    return first._new(ca, max([DATA_ROUNDINGS] + [x.d for x in parts]),
+                      max([0.0] + [x.b for x in parts]))
+
+
+def rounded_bounds(blocks: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The symmetric parts of equally sized square blocks (:class:`Rounded`, or plain
+    arrays taken as data entries) and a proven bound of each one's distance to the exact
+    block's symmetric part in the spectral norm: ``(Y, e)``, shapes ``(k, s, s)`` and
+    ``(k,)``.
+
+    ``Y = fl((c + c') / 2)`` (one more rounding, and an absolute ``eta / 2`` where the
+    halving underflows); ``e`` bounds ``||E||_2 <= sum_ij E_ij`` for the entrywise bound
+    ``E = gamma(d + 1) (a + a') / 2 + 2 (b + eta)`` (:class:`Rounded`), enlarged for its
+    own rounding.
+    """
+    parts = [x if type(x) is Rounded else
+             Rounded(np.asarray(x, dtype=float), None, DATA_ROUNDINGS) for x in blocks]
+    CA = np.stack([x.ca for x in parts], axis=1)
+    C, A = CA[0], CA[1]
+    s = C.shape[-1]
+    Y = 0.5 * (C + np.swapaxes(C, 1, 2))
+    depth = np.array([x.d for x in parts]) + 1
+    g = depth * _U / (1 - depth * _U) * ERR_SAFETY
+    total = A.reshape(len(parts), -1).sum(axis=1)  # sum_ij (a + a')_ij / 2
+    absolute = 2 * (np.array([x.b for x in parts]) + _ETA)  # twice: its own rounding
+    e = (g * total + s * s * absolute) * (1 + gamma(s * s + 4)) + _ETA
+    return Y, e
 
 
 @functools.lru_cache(maxsize=64)
@@ -262,7 +584,12 @@ class Coefficients:
         Entrywise bounds of ``|H - H_exact|``, ``|h0 - h0_exact|``, where ``H_exact``
         are the coefficients of the blocks in exact arithmetic on the given floats
         (``DATA_ROUNDINGS`` allowed in forming each data entry): ``gamma(depth)``
-        times the absolute-value evaluation ``Habs``, ``habs0``.
+        times the absolute-value evaluation ``Habs``, ``habs0``, plus ``eta =
+        2^-1074`` on every kept entry (that product may underflow). An entry is kept
+        wherever an input of its symmetrisation ``(c_ij + c_ji) / 2`` is nonzero; where
+        that halving may underflow (an absolute error up to ``eta / 2``), ``Habs`` is
+        raised by ``UNDERFLOW_FLOOR`` so that ``err`` covers it. Computed when first
+        read, as ``A`` and ``b0``.
     depth : int
         Roundings along any path to a coefficient.
     sizes : list of int
@@ -296,9 +623,18 @@ class Coefficients:
                 a, d = np.abs(c), 0
             else:
                 a, d = bounds[k]
-            asym = 0.5 * (a[:, ii, jj] + a[:, jj, ii])
+            apair = a[:, ii, jj] + a[:, jj, ii]
+            asym = 0.5 * apair
+            # an entry is kept where an input is nonzero (a = 0 only where every term is
+            # 0); where the halving may underflow (it rounds by up to eta / 2 there, and
+            # may give 0), the absolute-value entry is raised by UNDERFLOW_FLOOR so that
+            # err (>= gamma(1) times it) covers that absolute error
+            nonzero = (a[:, ii, jj] != 0) | (a[:, jj, ii] != 0)
+            tiny = nonzero & (apair < _TINY)
+            if tiny.any():
+                asym = np.where(tiny, asym + UNDERFLOW_FLOOR, asym)
             depth = max(depth, d)
-            var, row = np.nonzero(asym[1:])  # a = 0 only where every term is 0 (c = 0)
+            var, row = np.nonzero(nonzero[1:])
             rows.append(at + row)
             cols.append(var)
             vals.append(sym[1:][var, row])
@@ -393,30 +729,113 @@ class Coefficients:
         return out
 
     def _derive(self) -> None:
-        """``A``, ``b0`` (the solver's svec) and ``err``, ``err0`` from ``H``, ``Habs``."""
-        if isinstance(self.H, np.ndarray):
-            self.A = self.H * self.w[:, None]
-        else:
-            self.A = sparse.csr_matrix(self.H.multiply(self.w[:, None]))
-        self.b0 = self.h0 * self.w
-        g = gamma(self.depth) * ERR_SAFETY
-        self.err = self.Habs * g
-        self.err0 = self.habs0 * g
+        """Forget ``A``, ``b0`` (the solver's svec) and ``err``, ``err0``: they follow
+        from ``H``, ``Habs`` when first read (a feasible point reads none of them)."""
+        self._svec = None
+        self._err = None
+
+    @property
+    def A(self) -> Any:
+        """The solver's svec of ``H``: ``w H``."""
+        return self._svec_parts()[0]
+
+    @property
+    def b0(self) -> np.ndarray:
+        """The solver's svec of ``h0``: ``w h0``."""
+        return self._svec_parts()[1]
+
+    @property
+    def err(self) -> Any:
+        """Entrywise bounds of ``|H - H_exact|`` (see the class notes)."""
+        return self._err_parts()[0]
+
+    @property
+    def err0(self) -> np.ndarray:
+        """Entrywise bounds of ``|h0 - h0_exact|``."""
+        return self._err_parts()[1]
+
+    def _svec_parts(self) -> tuple[Any, np.ndarray]:
+        if self._svec is None:
+            if isinstance(self.H, np.ndarray):
+                A = self.H * self.w[:, None]
+            else:
+                A = sparse.csr_matrix(self.H.multiply(self.w[:, None]))
+            self._svec = (A, self.h0 * self.w)
+        return self._svec
+
+    def _err_parts(self) -> tuple[Any, np.ndarray]:
+        if self._err is None:
+            g = gamma(self.depth) * ERR_SAFETY
+            # + eta on every kept entry: the product Habs g may itself underflow
+            if isinstance(self.Habs, np.ndarray):
+                err = self.Habs * g + np.where(self.Habs != 0, _ETA, 0.0)
+            else:
+                err = self.Habs * g
+                err.data += _ETA
+            self._err = (err, self.habs0 * g + np.where(self.habs0 != 0, _ETA, 0.0))
+        return self._err
 
     def top_eigenvalues(self, x: np.ndarray) -> np.ndarray:
-        """The largest eigenvalue of every block's symmetric part at the decision vector
-        ``x`` (the blocks re-evaluated with numpy from their coefficients), shape
-        ``(nblocks,)``."""
-        y = self.A @ x + self.b0
-        top = np.empty(len(self.sizes))
+        """Proven upper bounds of the largest eigenvalue of every exact block's symmetric
+        part at the decision vector ``x``, shape ``(nblocks,)``
+        (:meth:`eigenvalue_bounds`): above the float eigenvalues by the proven rounding
+        only (about ``1e-15`` of each block's size), so they read as the largest
+        eigenvalues, and the acceptance rule compared with them is a proof."""
+        return self.eigenvalue_bounds(x)[1]
+
+    def eigenvalue_bounds(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(top, bound)``: the float largest eigenvalue of every block's symmetric part
+        at the decision vector ``x`` (:meth:`blocks_at`), and a proven upper bound of
+        the exact block's (:meth:`rounding_at`, :func:`eigenvalue_upper_bounds`), both
+        of shape ``(nblocks,)``."""
+        stacks = self.blocks_at(x)
+        e = self.rounding_at(x)
+        top, mu = np.empty(len(self.sizes)), np.empty(len(self.sizes))
+        for (idx, _), (lam, bound) in zip(
+                self.groups.values(),
+                eigenvalue_upper_bounds(stacks, [e[idx] for idx, _ in self.groups.values()]),
+                strict=True):
+            top[idx], mu[idx] = lam, bound
+        return top, mu
+
+    def blocks_at(self, x: np.ndarray) -> list[np.ndarray]:
+        """The symmetric part of every block at the decision vector ``x``, re-evaluated
+        with numpy from the coefficients (``H x + h0``: the entries, no float of sqrt 2),
+        one ``(k, s, s)`` stack per block size (in the order of ``groups``)."""
+        y = np.asarray(self.H @ np.asarray(x, dtype=float)).ravel() + self.h0
+        stacks = []
         for s, (idx, rows) in self.groups.items():
-            ii, jj, w = svec_index(s)
-            vals = y[rows] / w
-            S = np.zeros((len(idx), s, s))
+            ii, jj, _ = svec_index(s)
+            vals = y[rows]
+            S = np.empty((len(idx), s, s))
             S[:, ii, jj] = vals
             S[:, jj, ii] = vals
-            top[idx] = np.linalg.eigvalsh(S)[:, -1]
-        return top
+            stacks.append(S)
+        return stacks
+
+    def rounding_at(self, x: np.ndarray) -> np.ndarray:
+        """A proven bound, per block, of the spectral norm of ``Y - F``: ``Y`` the block at
+        ``x`` of :meth:`blocks_at`, ``F`` the exact block on the given floats at ``x``.
+
+        Entrywise ``|Y - F| <= gamma(nx + 1) (|H| |x| + |h0|)`` (the products and sums)
+        ``+ err |x| + err0`` (the coefficients' rounding) plus ``eta`` terms
+        (underflow); the sum of these bounds over a block's entries bounds the spectral
+        norm.
+        """
+        ax = np.abs(np.asarray(x, dtype=float))
+        # |H| <= (ERR_SAFETY + g) Habs + eta (Habs bounds the exact absolute values to
+        # ERR_SAFETY, err = g Habs + eta their distance to H), likewise |h0|, so the
+        # products' rounding and err |x| + err0 are at most kappa (Habs |x| + habs0)
+        # plus eta (2 ||x||_1 + 2); then underflow in H x. Per block, the sum over the
+        # whole matrix (weights 1 on the diagonal, 2 off it); the sums' own rounding (at
+        # most s^2 terms, then the products) is covered by the last factor
+        g = gamma(self.depth) * ERR_SAFETY
+        s2 = max(self.sizes) ** 2
+        kappa = (gamma(self.nx + 1) * (ERR_SAFETY + g) + g) * (1 + gamma(self.nx + 4)) \
+            * (1 + gamma(s2 + 4))
+        return kappa * np.add.reduceat(
+            self.wt * (np.asarray(self.Habs @ ax).ravel() + self.habs0),
+            self.offsets[:-1]) + (2 * float(ax.sum()) + 2 * self.nx + 6) * (2 * s2 * _ETA)
 
     @classmethod
     def of_method(cls, method: _methods.Method, data: dict, r: int, n: int,
