@@ -19,15 +19,15 @@ in exact arithmetic on the given floats and on the returned numbers:
 * from coefficients (``Coefficients.eigenvalue_bounds``): ``Y = H x + h0``, within
   ``gamma(nx + 1) (|H| |x| + |h0|) + err |x| + err0`` plus ``eta`` terms for underflow
   (``err`` the coefficients' own bound, below);
-* from the block functions (:func:`evaluate_rounded`): run on
-  :class:`~tsfuzzy._coefficients.Rounded` matrices, which carry, beside each float
+* from the block functions (``evaluate_rounded``): run on
+  ``Rounded`` matrices, which carry, beside each float
   matrix, its absolute-value evaluation ``a``, its rounding depth ``d`` and an absolute
   underflow term ``b`` (the rules of ``Affine``, below), so that
   ``|Y - F| <= gamma(d + 1) (a + a') / 2 + 2 (b + eta)`` (the ``+ 1`` and ``eta`` for
   the symmetrisation).
 
 The spectral norm of the error is at most the sum of that bound over the block's
-entries, ``e``. Then :func:`~tsfuzzy._coefficients.eigenvalue_upper_bounds` proves an upper bound
+entries, ``e``. Then ``eigenvalue_upper_bounds`` proves an upper bound
 of ``lambda_max(F)``: with ``lambda`` the float eigenvalue of ``eigvalsh`` (only a
 suggestion) and ``d = fl(lambda + t)`` (``t`` a slack above its error), a
 floating-point Cholesky factorisation of ``M = fl(d I - Y)`` that runs to the end gives
@@ -130,8 +130,8 @@ strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)
 the bounded certificate's statement, the two can never both hold. A bounded certificate
 of blocks with constant terms speaks only of the box and decides nothing
 (``"undecided"``, its ``eps`` reported). Every bound is rounded towards the side it
-bounds, for either sign (:func:`_up` for sums, norms, products and quotients;
-differences rounded one operation at a time, :func:`_sub_up`, :func:`_sub_down`).
+bounds, for either sign (``_up`` for sums, norms, products and quotients;
+differences rounded one operation at a time, ``_sub_up``, ``_sub_down``).
 
 **Underflow.** A sum of floats is exact below the normal range, a product or a halving
 rounds there by up to ``eta / 2`` (``eta = 2^-1074``) instead of ``u`` times its value.
@@ -227,7 +227,7 @@ def evaluate(method: _methods.Method, values: dict, data: dict, r: int, n: int,
 def evaluate_rounded(method: _methods.Method, values: dict, data: dict, r: int, n: int,
                      m: int) -> dict[str, list]:
     """Every block of ``method`` at numpy values, by family, as
-    :class:`~tsfuzzy._coefficients.Rounded` matrices: the floats :func:`evaluate`
+    ``Rounded`` matrices: the floats :func:`evaluate`
     computes, with a bound of their rounding."""
     memo: dict = {}  # this evaluation's constants (Rounded), dropped with it
     V = {k: ([Rounded(np.asarray(x, dtype=float), memo=memo) for x in v]
@@ -250,7 +250,7 @@ def proven_margins(blocks: list[tuple[BlockLabel, Any]]
     """``(margins, bounds)``: the float largest eigenvalue of the symmetric part of every
     block, and a proven upper bound of the exact block's
     (:func:`~tsfuzzy._coefficients.rounded_bounds` bounds the rounding of the float
-    blocks, :func:`~tsfuzzy._coefficients.eigenvalue_upper_bounds` proves the
+    blocks, ``eigenvalue_upper_bounds`` proves the
     eigenvalue bound), one batch per block size."""
     groups = _size_groups(blocks)
     top, mu = np.empty(len(blocks)), np.empty(len(blocks))
@@ -320,8 +320,8 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
     ``data``, as ``Coefficients.of_method`` or a :class:`CoefficientMap` gives them)
     the blocks are evaluated from them (``Coefficients.blocks_at``,
     ``Coefficients.rounding_at``), faster in a sweep; otherwise the block functions are
-    evaluated on :class:`~tsfuzzy._coefficients.Rounded` matrices
-    (:func:`evaluate_rounded`). ``x`` is ``values`` as a decision vector, when the
+    evaluated on ``Rounded`` matrices
+    (``evaluate_rounded``). ``x`` is ``values`` as a decision vector, when the
     caller has it.
     """
     if (coefficients is not None and len(method.strict) == 1
@@ -394,7 +394,7 @@ def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *
 
     The rule is a proof when it is applied to proven upper bounds of the exact blocks'
     largest eigenvalues: ``bounds``, ``(block_bounds, family_bounds)`` as
-    :meth:`Margins.bounds` gives them (or that method, called only once the float
+    ``Margins.bounds`` gives them (or that method, called only once the float
     margins pass), beside the float margins (which are then quoted only); or the
     margins themselves when ``bounds`` is None (as ``Coefficients.top_eigenvalues``
     gives them). A strict block then passes only if its largest eigenvalue is proven
@@ -504,7 +504,7 @@ def _up(x: float, k: int = 4) -> float:
     ``k`` or fewer nonnegative terms, a product or quotient of such numbers, of either
     sign): ``x (1 + gamma(k + 2))`` for ``x >= 0``, ``x (1 - gamma(k + 2))`` for
     ``x < 0`` (towards ``+inf`` for both signs), then to the next float above. A
-    difference has no such relative bound (cancellation): :func:`_sub_up` rounds those.
+    difference has no such relative bound (cancellation): ``_sub_up`` rounds those.
     """
     g = gamma(k + 2)
     x = float(x)
@@ -535,7 +535,7 @@ def _norm_up(v: np.ndarray, w: np.ndarray | None = None) -> float:
     """An upper bound of ``sqrt(sum_i w_i v_i^2)`` for ``v >= 0`` and weights
     ``0 <= w <= 2`` (1 if omitted): each square that may underflow is covered by
     ``eta``, and ``v`` is scaled by its largest entry if a square could overflow
-    (``sqrt`` and the sum's rounding by :func:`_up`)."""
+    (``sqrt`` and the sum's rounding by ``_up``)."""
     v = np.asarray(v, dtype=float).ravel()
     scale = float(v.max(initial=0.0))
     if not scale > 0:

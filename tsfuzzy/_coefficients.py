@@ -105,7 +105,7 @@ def _factors(M: np.ndarray) -> bool:
     return True
 
 
-#: Tries of :func:`eigenvalue_upper_bounds`, each with a 16 times larger slack.
+#: Tries of ``eigenvalue_upper_bounds``, each with a 16 times larger slack.
 BOUND_TRIES = 3
 
 
@@ -155,7 +155,7 @@ def eigenvalue_upper_bounds(stacks: list[np.ndarray], errors: list[np.ndarray],
 
 def _upper_bounds(flat: np.ndarray, lam: np.ndarray, e: np.ndarray, s: int
                   ) -> np.ndarray:
-    """:func:`eigenvalue_upper_bounds` of one stack (rows ``flat``), given its float
+    """``eigenvalue_upper_bounds`` of one stack (rows ``flat``), given its float
     eigenvalues ``lam`` (ascending, one row per matrix)."""
     k = len(flat)
     top = lam[:, -1]
@@ -189,7 +189,7 @@ def _upper_bounds(flat: np.ndarray, lam: np.ndarray, e: np.ndarray, s: int
 def _bound_from_factored(M: np.ndarray, d: np.ndarray, e: np.ndarray, s: int
                          ) -> np.ndarray:
     """``d + c + e`` rounded upward, for matrices ``M = fl(d I - Y)`` whose Cholesky
-    factorisation ran to the end (:func:`eigenvalue_upper_bounds`): ``c`` is Rump's
+    factorisation ran to the end (``eigenvalue_upper_bounds``): ``c`` is Rump's
     bound (:func:`rump_coefficients`) with ``max M_ii <= trace M`` (the pivots were
     positive, so is the diagonal), plus ``u max M_ii + eta`` for the rounding of
     ``M``'s diagonal; ``c + e`` (nonnegative, a few roundings) is enlarged by
@@ -786,7 +786,7 @@ class Coefficients:
     def eigenvalue_bounds(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(top, bound)``: the float largest eigenvalue of every block's symmetric part
         at the decision vector ``x`` (:meth:`blocks_at`), and a proven upper bound of
-        the exact block's (:meth:`rounding_at`, :func:`eigenvalue_upper_bounds`), both
+        the exact block's (:meth:`rounding_at`, ``eigenvalue_upper_bounds``), both
         of shape ``(nblocks,)``."""
         stacks = self.blocks_at(x)
         e = self.rounding_at(x)
