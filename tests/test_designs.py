@@ -533,9 +533,12 @@ def test_other_solver_does_not_depend_on_earlier_calls():
     other = tsf.design_quadratic(FAMILY(0.0, 1.0), solver="SCS")
     assert other.status == "optimal"
     again = tsf.design_quadratic(model, solver="SCS", solver_options=dict(opts))
-    # a warm start would move the 40-iteration answer in its leading digits; the first
-    # SCS solve of a process differs from later ones in the last bits only
-    assert again.margin == pytest.approx(first.margin, rel=1e-12, abs=1e-15)
+    # the solver's answer, bit for bit (a warm start would change it); the margins are
+    # computed from it by the blocks at the first designs and by the coefficient map of
+    # the structure from the third, which differ in the last bit
+    assert first.objective == again.objective
+    for name, value in first.variables.items():
+        np.testing.assert_array_equal(value, again.variables[name])
 
 
 # -- Theorem 2 at the corners of the box (derivative_set="box") --------------------------------

@@ -727,8 +727,9 @@ def region_of_attraction(design: Design, sector: SectorModel, *,
         ``design_quadratic_region``), Theorem 3 (``design_local``), Theorem 2 or the
         null-sum baseline.
     sector : SectorModel
-        The exact sector model the design was made for (its bounds, ``zeta`` and their
-        provenance are the hypotheses' evidence).
+        The sector model the design was made for (its bounds, ``zeta`` and their
+        provenance are the hypotheses' evidence: the model is the plant only where the
+        premises keep to those bounds).
     resolution : int, optional
         Grid nodes per axis of the sampled sizes of a fuzzy level set (odd, >= 11; by
         default about 40000 nodes in all). Unused for an ellipse.
