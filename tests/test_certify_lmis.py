@@ -54,11 +54,16 @@ def test_lyapunov_of_a_stable_matrix_is_feasible_with_a_solution():
     assert v.wall_time >= v.solve_time > 0
 
 
-def test_lyapunov_of_an_unstable_matrix_is_certified_infeasible():
+def test_lyapunov_of_an_unstable_matrix_is_ruled_out_by_a_bounded_certificate():
+    """Every Farkas multiplier of A'P + PA < 0, P > 0 with A unstable is rank one along an
+    irrational eigenvector: no exact certificate exists in floats, and the bounded one
+    proves that no point has the acceptance margin (the verdict no_margin, never
+    infeasible)."""
     v = tsf.certify_lmis(lyapunov(UNSTABLE, sym()))
-    assert v.verdict == "infeasible" and not v.ok
-    assert v.infeasibility.certified and v.infeasibility.ok
-    assert "certified infeasible" in v.message
+    assert v.verdict == "no_margin" and not v.ok
+    assert v.infeasibility.certified and v.infeasibility.kind == "bounded"
+    assert 0 <= v.infeasibility.eps <= tsf.results.MARGIN_TOL
+    assert "certified no margin" in v.message
     labels = [lab for lab, _ in v.infeasibility.multipliers]
     assert labels == ["lmis[0]", "lmis[1]"]
 
@@ -67,7 +72,7 @@ def test_decay_rate_feasible_below_the_slowest_mode_and_infeasible_above():
     P = sym()
     lmis = lambda lam: [STABLE.T @ P + P @ STABLE + 2 * lam * P, -P]
     assert tsf.certify_lmis(lmis(0.5)).verdict == "feasible"
-    assert tsf.certify_lmis(lmis(1.5)).verdict == "infeasible"
+    assert tsf.certify_lmis(lmis(1.5)).verdict in tsf.results.RULED_OUT
 
 
 def test_constant_terms_feasible_and_infeasible():
@@ -139,7 +144,7 @@ def test_parameters_with_values_are_constants():
     A.value = STABLE
     assert tsf.certify_lmis([A.T @ P + P @ A, -P]).verdict == "feasible"
     A.value = UNSTABLE
-    assert tsf.certify_lmis([A.T @ P + P @ A, -P]).verdict == "infeasible"
+    assert tsf.certify_lmis([A.T @ P + P @ A, -P]).verdict == "no_margin"
 
 
 # -- the coefficients --------------------------------------------------------------

@@ -16,7 +16,7 @@ from test_solve import formulation, opts, random_model
 import tsfuzzy as tsf
 from tsfuzzy import _certify, _coefficients, _solve, methods
 from tsfuzzy.paper import examples
-from tsfuzzy.results import DESIGN_VERDICTS, FEASIBLE, INFEASIBLE, UNDECIDED
+from tsfuzzy.results import DESIGN_VERDICTS, FEASIBLE, INFEASIBLE, NO_MARGIN, UNDECIDED
 
 FAMILY = examples.stabilization_example
 
@@ -328,8 +328,8 @@ def test_singular_multipliers_are_certified_on_the_reduced_blocks():
                         [B0 + z * B1 for z in (-1.0, 0.0, 1.0)])
     d = tsf.design_quadratic(model)
     cert = d.infeasibility
-    assert d.verdict == INFEASIBLE and cert.reduced and cert.kind == "bounded"
-    assert 0 < cert.eps < 1e-9
+    assert d.verdict == NO_MARGIN and cert.reduced and cert.kind == "bounded"
+    assert 0 < cert.eps <= 1e-9
     # the certificate, in the blocks' coordinates, satisfies the equations: re-checked
     # with numpy at every decision coordinate of the quadratic design
     Z = dict(cert.multipliers)
@@ -344,10 +344,17 @@ def test_singular_multipliers_are_certified_on_the_reduced_blocks():
         M = np.zeros((r, m, n))
         M[idx] = 1.0
         directions.append({"X": np.zeros((n, n)), "M": M})
+    # the multipliers are reported for the blocks as given, the proof was made on the
+    # blocks normalised by powers of two: the pairing is the same, the scale is that of
+    # the normalised multipliers at total trace 1
+    coef = _solve.normalised(_coefficients.Coefficients.of_method(
+        methods.get("quadratic"), methods.model_data(model, None), r, n, m))
+    Zn = _solve.to_normalised([Z[label] for label in coef.labels], coef.shifts, coef.sizes)
+    scale = 1.0 / sum(float(np.trace(W)) for W in Zn)
     for v in directions:
         total = sum(np.sum(Z[label] * G)
                     for label, G in tsf.evaluate_blocks("quadratic", model, v))
-        assert abs(total) < 1e-9
+        assert abs(scale * total) < 1e-9
     assert all(np.linalg.eigvalsh(Zk).min() > -1e-12 for Zk in Z.values())
     assert sum(np.trace(Zk) for Zk in Z.values()) > 0.5
 

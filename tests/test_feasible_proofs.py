@@ -59,7 +59,7 @@ def test_exactly_singular_strict_lmi_is_never_feasible():
         x = cp.Variable(name="x")
         verdicts.append(tsf.certify_lmis([x * M]).verdict)
     assert "feasible" not in verdicts, verdicts
-    assert set(verdicts) <= {"undecided", "infeasible"}
+    assert set(verdicts) <= {"undecided", "infeasible", "no_margin"}
 
 
 @pytest.mark.parametrize("seed", range(30))

@@ -74,11 +74,11 @@ def test_fast_path_matches_cvxpy_problem_solve(method, seed, size):
         if fast.values is None:
             assert slow.values is None
             continue
+        # the same normalised problem: the fast path's rows divided by powers of two, the
+        # cvxpy problem's F_k <= t W_k; the optimum t* is one, the points (not unique)
+        # need not be
         assert fast.objective == pytest.approx(slow.objective, abs=1e-7)  # t*
         assert set(fast.values) == set(slow.values)
-        for name in fast.values:
-            np.testing.assert_allclose(fast.values[name], slow.values[name], atol=1e-6,
-                                       rtol=1e-6)
         # cvxpy's own problem object holds the answer of the slow path
         assert prob.problem.value == pytest.approx(slow.objective, abs=1e-9)
 
@@ -92,10 +92,9 @@ def test_forced_fallback_certifies_like_the_fast_path(method):
     slow = _solve.solve_and_certify(form, opts(path="cvxpy"), margin_tol=1e-9)
     assert (fast.path, slow.path) == ("fast", "cvxpy")
     assert fast.feasible == slow.feasible
-    assert fast.margin == pytest.approx(slow.margin, abs=1e-7)
+    assert fast.relative_margin == pytest.approx(slow.relative_margin, abs=1e-7)
     assert set(fast.block_margins) == set(slow.block_margins)
-    for name in ("K", "L", "P"):
-        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), atol=1e-4)
+    assert fast.verdict == slow.verdict
 
 
 def test_fast_path_failure_falls_back(monkeypatch):
@@ -116,7 +115,7 @@ def test_fast_path_failure_falls_back(monkeypatch):
     # the fallback is recorded on the answer
     assert out.path == "cvxpy" and "ParamConeProg" in out.fallback
     assert out.feasible == ref.feasible
-    assert out.margin == pytest.approx(ref.margin, abs=1e-7)
+    assert out.relative_margin == pytest.approx(ref.relative_margin, abs=1e-7)
 
 
 def test_cache_is_bounded_and_keyed_by_structure(monkeypatch):
@@ -225,20 +224,22 @@ def assert_same_decision(early, full):
     assert early.feasible == full.feasible
     if early.status == _solve.STOPPED_EARLY:
         assert early.feasible  # a stop that is not certified is solved again
-        assert full.margin <= early.margin < -1e-9
+        assert full.relative_margin <= early.relative_margin < -1e-9
         assert early.objective < 0
     else:  # never stopped (t* >= 0, or a margin too thin), or solved again
-        assert early.margin == pytest.approx(full.margin, abs=1e-6)
+        assert early.relative_margin == pytest.approx(full.relative_margin, abs=1e-6)
 
 
 @pytest.mark.parametrize("method, seed, size", CASES)
 def test_direct_assembly_is_the_posed_problem(method, seed, size):
     """At random numbers, ``b - A x`` of the direct assembly is the box and the svec of
-    ``t I - G`` for every block ``G`` the method poses, evaluated with numpy."""
+    ``t I - G`` for every block ``G`` the method poses, evaluated with numpy and
+    normalised by powers of two (:mod:`tsfuzzy._solve.normalise`)."""
     rng = np.random.default_rng(seed)
     form = formulation(method, random_model(rng, *size), alpha=float(rng.uniform(0.01, 1)))
     direct = _solve.Compiled(form).direct
-    A, b, cones = direct.data(form.data)
+    A, b, cones, coef = direct.assemble(form.data)
+    shift = iter(_coefficients.shift_matrices(coef.shifts, coef.sizes))
     x = rng.normal(size=direct.nvar)
     slack = b - A @ x
     nx = direct.nx
@@ -258,7 +259,8 @@ def test_direct_assembly_is_the_posed_problem(method, seed, size):
     for G in blocks:
         s = G.shape[0]
         ii, jj, w = _coefficients.svec_index(s)
-        S = t * np.eye(s) - 0.5 * (G + G.T)
+        # the block normalised by powers of two (entry (i, j) divided by 2^sh_ij)
+        S = t * np.eye(s) - np.ldexp(0.5 * (G + G.T), -next(shift))
         np.testing.assert_allclose(slack[at:at + len(ii)], w * S[ii, jj], atol=1e-12)
         at += len(ii)
     assert at == len(b)
@@ -278,7 +280,7 @@ def test_direct_assembly_matches_cvxpy_problem_solve(method, seed, size):
         assert direct.status == ref.status
         assert direct.objective == pytest.approx(ref.objective, abs=1e-7)  # t*
         assert direct.feasible == ref.feasible
-        assert direct.margin == pytest.approx(ref.margin, abs=1e-6)
+        assert direct.relative_margin == pytest.approx(ref.relative_margin, abs=1e-6)
         early = _solve.solve_and_certify(form, opts(path="direct"), margin_tol=1e-9)  # the direct path's default stop
         assert_same_decision(early, ref)
 
@@ -309,7 +311,7 @@ def test_direct_assembly_decides_like_cvxpy_across_the_frontier():
         direct = _solve.solve_and_certify(form, opts(path="direct", early_stop=None), margin_tol=1e-9)
         ref = _solve.solve_and_certify(form, opts(path="cvxpy"), margin_tol=1e-9)
         assert direct.feasible == ref.feasible
-        assert direct.margin == pytest.approx(ref.margin, abs=1e-6)
+        assert direct.relative_margin == pytest.approx(ref.relative_margin, abs=1e-6)
         early = _solve.solve_and_certify(form, opts(path="direct"), margin_tol=1e-9)
         assert_same_decision(early, ref)
         seen.add(ref.feasible)
@@ -395,7 +397,7 @@ def test_early_stop_on_small_problems_only_when_asked():
     asked = tsf.design_global(model, alpha=0.04, phi=1.0, solver_options={"early_stop": 1.0})
     assert default.status == "optimal" and default.feasible
     assert asked.status == _solve.STOPPED_EARLY and asked.feasible
-    assert default.margin < asked.margin < 0
+    assert default.relative_margin < asked.relative_margin < 0
 
 
 def test_uncertified_early_stop_is_solved_again(monkeypatch):
@@ -405,8 +407,8 @@ def test_uncertified_early_stop_is_solved_again(monkeypatch):
     full = _solve.solve_and_certify(form, opts(path="direct", early_stop=None), margin_tol=1e-9)
     early = _solve.solve_and_certify(form, opts(path="direct", early_stop=1.0), margin_tol=1e-9)
     assert full.feasible and early.feasible and early.status == _solve.STOPPED_EARLY
-    assert full.margin < early.margin < 0
-    tol = -0.5 * (full.margin + early.margin)
+    assert full.relative_margin < early.relative_margin < 0
+    tol = -0.5 * (full.relative_margin + early.relative_margin)
     runs = []
     run = _solve.run_clarabel
 
@@ -421,7 +423,7 @@ def test_uncertified_early_stop_is_solved_again(monkeypatch):
     assert [(r[0], r[1]) for r in runs] == [(1.0, _solve.STOPPED_EARLY),
                                             (None, full.status)]
     assert again.feasible and again.status == full.status
-    assert again.margin == pytest.approx(full.margin, abs=1e-9)
+    assert again.relative_margin == pytest.approx(full.relative_margin, abs=1e-9)
     assert again.solve_time == pytest.approx(runs[0][2] + runs[1][2], rel=1e-12)
 
 

@@ -124,10 +124,17 @@ bounds above. For homogeneous blocks (the global designs) ``x / ||x||_inf`` is i
 so: *no* ``x`` makes every strict block ``<= -eps ||x||_inf I``. A reduced bounded
 certificate holds for the original blocks with ``eps / lambda_min(V' V)``, bounded.
 
-**The verdict rule.** ``"infeasible"`` needs an exact certificate, or a bounded one with
-homogeneous blocks and ``eps < margin_tol``. The feasible half (:func:`accept`) asks every
+**The verdict rule.** ``"infeasible"`` needs an exact certificate. A bounded one with
+homogeneous blocks and ``eps <= margin_tol`` gives its own verdict, ``"no_margin"``: no
+point has the margin the feasible half asks. The feasible half (:func:`accept`) asks every
 strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)``: with
-the bounded certificate's statement, the two can never both hold. A bounded certificate
+the bounded certificate's statement, the two can never both hold, and between them they
+leave nothing but what neither can prove. Both read the blocks as the solver had them:
+normalised by powers of two (``tsfuzzy._solve.normalise``, an exact scaling that keeps
+the solution set), so ``margin_tol`` is relative to the normalised blocks and a verdict
+does not change when a block or all the data are multiplied by a power of two; the
+solve layer passes the normalised coefficients, or the rows' ``shifts`` for blocks
+evaluated here. A bounded certificate
 of blocks with constant terms speaks only of the box and decides nothing
 (``"undecided"``, its ``eps`` reported). Every bound is rounded towards the side it
 bounds, for either sign (``_up`` for sums, norms, products and quotients;
@@ -149,7 +156,7 @@ in a ``CoefficientMap``) underflows (up to three data entries multiply there, so
 would need entries below about ``1e-100``); and that numpy's matrix products, eigenvalues (a suggestion only) and
 Cholesky factorisation satisfy the standard error model (any order of summation, fused
 multiply-adds allowed), which Rump's and Higham's bounds presuppose. Where neither kind
-holds the verdict is "undecided", never "infeasible".
+holds the verdict is "undecided", never "infeasible" or "no_margin".
 """
 
 from __future__ import annotations
@@ -175,6 +182,7 @@ from ._coefficients import (
     rounded_bmat,
     rounded_bounds,
     rump_shift,
+    shift_matrices,
     svec_index,
     variable_layout,
 )
@@ -272,17 +280,23 @@ class Margins:
     ----------
     blocks : dict
         The float largest eigenvalue of every block, labelled (with its family when the
-        method has several).
+        method has several); of the normalised blocks when the solve normalised them.
     families : dict
         The largest per family.
+    as_given : (dict, dict)
+        The same of the blocks as given (equal to the above without normalisation).
     """
 
     def __init__(self, blocks: dict, families: dict,
-                 prove: Callable[[], tuple[dict, dict]]) -> None:
+                 prove: Callable[[], tuple[dict, dict]],
+                 as_given: tuple[dict, dict] | None = None) -> None:
         self.blocks = blocks
         self.families = families
         self._prove = prove
         self._bounds: tuple[dict, dict] | None = None
+        #: ``(blocks, families)`` of the blocks as given, before the normalisation
+        #: (``tsfuzzy._solve.normalise``): what a design reports as its margins
+        self.as_given = as_given if as_given is not None else (blocks, families)
 
     def bounds(self) -> tuple[dict, dict]:
         """``(block_bounds, family_bounds)``: proven upper bounds of the exact blocks'
@@ -306,9 +320,21 @@ def _by_label(labels: list, top: np.ndarray) -> dict:
     return dict(zip(labels, top.tolist(), strict=True))
 
 
+def _normalised_families(families: dict, shifts: np.ndarray) -> dict:
+    """The blocks of ``families`` (``Rounded``) normalised by the rows' ``shifts``."""
+    sizes = [G.shape[0] for blocks in families.values() for _, G in blocks]
+    if shifts.shape != (sum(s * (s + 1) // 2 for s in sizes),):
+        raise ValueError(f"shifts must hold one integer per svec row of the blocks, got "
+                         f"shape {shifts.shape}")
+    mats = iter(shift_matrices(shifts, sizes))
+    return {fam: [(lab, G.scaled(next(mats))) for lab, G in blocks]
+            for fam, blocks in families.items()}
+
+
 def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n: int,
                    m: int, coefficients: Coefficients | None = None,
-                   x: np.ndarray | None = None) -> Margins:
+                   x: np.ndarray | None = None,
+                   shifts: np.ndarray | None = None) -> Margins:
     """Every block's largest eigenvalue at ``values`` and, when first asked, a proven
     upper bound of the exact block's (:class:`Margins`).
 
@@ -322,7 +348,10 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
     ``Coefficients.rounding_at``), faster in a sweep; otherwise the block functions are
     evaluated on ``Rounded`` matrices
     (``evaluate_rounded``). ``x`` is ``values`` as a decision vector, when the
-    caller has it.
+    caller has it. ``shifts`` (one per ``svec`` row of the blocks, in the order of the
+    method's families and blocks) normalise the blocks as for the solve
+    (``tsfuzzy._solve.normalise``): the margins and bounds are then those of the
+    normalised blocks (``coefficients``, when given, are normalised already).
     """
     if (coefficients is not None and len(method.strict) == 1
             and bool(np.all(coefficients.strict))):  # one family, every block strict
@@ -344,9 +373,20 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
                     strict=True):
                 mu[idx] = bound
             return _by_label(coef.labels, mu), {fam: float(mu.max())}
+        given = None
+        if coef.shifts.any():  # the blocks as given, for the report
+            raw = np.empty(len(coef.sizes))
+            for (idx, _), S in zip(coef.groups.values(),
+                                   coef.scaled(-coef.shifts).blocks_at(x), strict=True):
+                raw[idx] = float_eigenvalues(S)[:, -1]
+            given = (_by_label(coef.labels, raw), {fam: float(raw.max())})
         return Margins(_by_label(coef.labels, top), {fam: float(top.max())},
-                       prove_coefficients)
+                       prove_coefficients, given)
     families = evaluate_rounded(method, values, data, r, n, m)
+    given_families = None
+    if shifts is not None and np.any(shifts):
+        given_families = families
+        families = _normalised_families(families, np.asarray(shifts, dtype=int))
     grouped = len(families) > 1
     blocks_out: dict = {}
     fam_out: dict = {}
@@ -373,7 +413,23 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
             block_bounds.update(_by_label(labels, mu))
             family_bounds[fam] = float(mu.max()) if labels else float("-inf")
         return block_bounds, family_bounds
-    return Margins(blocks_out, fam_out, prove_blocks)
+    given = None
+    if given_families is not None:  # the blocks as given, for the report
+        raw_blocks: dict = {}
+        raw_fams: dict = {}
+        for fam, blocks in given_families.items():
+            labels = [lab.in_group(fam) if grouped else lab for lab, _ in blocks]
+            top = np.empty(len(blocks))
+            by_size: dict[int, list[int]] = {}
+            for k, (_, G) in enumerate(blocks):
+                by_size.setdefault(G.shape[0], []).append(k)
+            for idx in by_size.values():
+                C = np.stack([blocks[k][1].c for k in idx])
+                top[idx] = float_eigenvalues(0.5 * (C + np.swapaxes(C, 1, 2)))[:, -1]
+            raw_blocks.update(_by_label(labels, top))
+            raw_fams[fam] = float(top.max()) if blocks else float("-inf")
+        given = (raw_blocks, raw_fams)
+    return Margins(blocks_out, fam_out, prove_blocks, given)
 
 
 def accept(method: _methods.Method, block_margins: dict, family_margins: dict, *,
@@ -466,30 +522,37 @@ class Primal(NamedTuple):
     message: str
     #: ``(K, L, P)`` recovered from the point, or None if the slack matrix is singular
     gains: tuple | None
+    #: the largest eigenvalue over the strict families of the normalised blocks (what
+    #: the acceptance rule compares; ``margin`` is that of the blocks as given)
+    relative_margin: float = float("nan")
 
 
 def primal(method: _methods.Method, values: dict, data: dict, r: int, n: int, m: int, *,
            margin_tol: float, tol: float, status: str | None = None,
-           coefficients: Coefficients | None = None) -> Primal:
-    """The feasible half of a verdict: the blocks at ``values`` (:func:`family_margins`)
-    under the acceptance rule (:func:`accept`), and the gains recovered from them; a
-    singular slack matrix (no gains) is not feasible, however negative the blocks."""
+           coefficients: Coefficients | None = None,
+           shifts: np.ndarray | None = None) -> Primal:
+    """The feasible half of a verdict: the blocks at ``values`` (:func:`family_margins`,
+    normalised by ``shifts`` as for the solve) under the acceptance rule
+    (:func:`accept`), and the gains recovered from them; a singular slack matrix (no
+    gains) is not feasible, however negative the blocks."""
     x = None
     scale = 1.0
     if not method.local:  # homogeneous blocks: the margin is compared at |x| <= 1
         x = decision_vector(values, method.variables(r, n, m))
         scale = max(1.0, float(np.abs(x).max())) if x.size else 1.0
-    found = family_margins(method, values, data, r, n, m, coefficients, x)
-    blocks, families = found.blocks, found.families
-    ok, margin, message = accept(method, blocks, families, margin_tol=margin_tol,
-                                 tol=tol, status=status, scale=scale, bounds=found.bounds)
+    found = family_margins(method, values, data, r, n, m, coefficients, x, shifts)
+    ok, relative, message = accept(method, found.blocks, found.families,
+                                   margin_tol=margin_tol, tol=tol, status=status,
+                                   scale=scale, bounds=found.bounds)
+    blocks, families = found.as_given  # reported as given; the rule compared the above
+    margin = max(families[f] for f in families if f in method.strict)
     try:
         gains = method.recover(values, r, n, m)
     except np.linalg.LinAlgError:
         gains = None
         ok, message = False, ("the returned slack matrix is singular: no gains can be "
                               "recovered")
-    return Primal(blocks, families, ok, margin, message, gains)
+    return Primal(blocks, families, ok, margin, message, gains, relative)
 
 
 # -- the Farkas certificate -------------------------------------------------------------
@@ -837,14 +900,15 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
         Decision coordinates whose equations follow from the others by exact algebra
         (``exact_dependencies``); the exact certificate leaves them out.
     margin_tol : float, optional
-        The feasible half's acceptance margin: a bounded certificate decides
-        "infeasible" only with ``eps < margin_tol`` and homogeneous blocks.
+        The feasible half's acceptance margin: a bounded certificate is certified
+        (the verdict *no_margin*) only with ``eps <= margin_tol`` and homogeneous
+        blocks.
 
     Returns
     -------
     FarkasCertificate
-        ``certified`` True only if the check proves infeasibility, with ``kind``
-        ``"exact"`` or ``"bounded"``; otherwise the message says why not, and ``eps``
+        ``certified`` True only if the check proves infeasibility (``kind``
+        ``"exact"``) or that no point has the acceptance margin (``"bounded"``); otherwise the message says why not, and ``eps``
         still holds the bounded certificate's bound when one was formed. Never raises
         on bad multipliers (missing, NaN, wrong shapes).
     """
@@ -903,7 +967,7 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
                            bases[label] @ dict(mu)[label] @ bases[label].T)
                           for label, s in zip(coef.labels, coef.sizes, strict=True))
     numbers["eps"] = eps
-    if homogeneous and eps < margin_tol:
+    if homogeneous and eps <= margin_tol:
         return FarkasCertificate(certified=True, blocks=len(bases) if from_reduced else nb,
                                  kind="bounded", eps=eps, reduced=from_reduced,
                                  dependencies=numbers.get("dependencies", 0),
@@ -912,7 +976,7 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
         eps_s, tol_s = comparable(eps, margin_tol)
         why = (f"{why}; the bounded certificate proves only eps = {eps_s}"
                + ("" if homogeneous else " (in the box: the blocks have constant terms)")
-               + f", not below {tol_s}")
+               + f", not at most {tol_s}")
     return FarkasCertificate(certified=False, message=why, blocks=nb, **numbers)
 
 
@@ -1010,9 +1074,10 @@ def exact_dependencies(method: _methods.Method, data: dict, r: int, n: int,
 def infeasible_message(cert: FarkasCertificate) -> str:
     """What a certified infeasibility proves, in the words of its kind."""
     if cert.kind == "bounded":
-        return (f"certified infeasible (bounded certificate): no decision variables x "
+        return (f"certified no margin (bounded certificate): no decision variables x "
                 f"make every strict block <= -eps ||x||_inf I, eps = {cert.eps:.1e} "
-                f"(below the acceptance margin; see infeasibility)")
+                f"(at most the acceptance margin feasibility needs; see "
+                f"infeasibility)")
     return ("certified infeasible (exact certificate): the solver's multipliers, moved "
             "onto the equations of a Farkas certificate, are proven positive definite, so "
             "no decision variables satisfy the blocks (see infeasibility)")

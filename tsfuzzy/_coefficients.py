@@ -375,6 +375,20 @@ class Rounded:
     def shape(self) -> tuple[int, ...]:
         return self.ca.shape[1:]
 
+    def scaled(self, shifts: np.ndarray) -> Rounded:
+        """The matrix with entry ``(i, j)`` divided by ``2**shifts[i, j]`` (the
+        normalisation's congruence, ``tsfuzzy._solve.normalise``): exact where no entry
+        becomes subnormal; ``b`` scaled by the largest factor, rounded up, plus ``eta``
+        where an entry rounded."""
+        sh = np.asarray(shifts, dtype=int)
+        if not sh.any():
+            return self
+        ca = np.ldexp(self.ca, -sh)
+        inexact = bool(np.any(np.ldexp(ca, sh) != self.ca))
+        b = float(np.ldexp(self.b, -int(sh.min())))
+        b = float(np.nextafter(b, np.inf)) if b else 0.0
+        return self._new(ca, self.d, b + (_ETA if inexact else 0.0))
+
     @property
     def T(self) -> Rounded:
         return self._new(self.ca.transpose(0, 2, 1), self.d, self.b)
@@ -484,6 +498,20 @@ def svec_index(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     for a in (ii, jj, w):
         a.setflags(write=False)
     return ii, jj, w
+
+
+def shift_matrices(shifts: np.ndarray, sizes: list[int]) -> list[np.ndarray]:
+    """Per block, the ``(s, s)`` matrix of the shifts ``sh_ij`` (symmetric)."""
+    out, at = [], 0
+    for s in sizes:
+        d = s * (s + 1) // 2
+        ii, jj, _ = svec_index(s)
+        S = np.zeros((s, s), dtype=int)
+        S[ii, jj] = shifts[at:at + d]
+        S[jj, ii] = shifts[at:at + d]
+        out.append(S)
+        at += d
+    return out
 
 
 def variable_layout(specs: list[VariableSpec]) -> tuple[list[tuple[int, int]], int]:
@@ -598,6 +626,9 @@ class Coefficients:
     labels : list
     nx : int
         Number of decision coordinates.
+    shifts : (N,) ndarray of int
+        The power of two each row's entries were divided by (:meth:`scaled`, the
+        normalisation of ``tsfuzzy._solve.normalise``); zero for blocks as given.
     """
 
     def __init__(self, tensors: list[np.ndarray], strict: Any,
@@ -711,6 +742,9 @@ class Coefficients:
         # the exact weights of ``<X, Y> = sum_rows wt X_ij Y_ij`` (1 on the diagonal, 2 off)
         self.wt = np.where(self.diag, 1.0, 2.0)
         self._err_scale = 0.0  # extra relative rounding of a map's output (CoefficientMap)
+        #: the power of two each row's entries were divided by (:meth:`scaled`; zero as
+        #: given)
+        self.shifts = np.zeros(at, dtype=int)
         self._derive()
 
     def with_values(self, flat: np.ndarray, aflat: np.ndarray, depth: int) -> Coefficients:
@@ -725,6 +759,69 @@ class Coefficients:
         out.Habs = aflat[:cut].reshape(self.nrows, self.nx)
         out.habs0 = aflat[cut:]
         out.depth = depth
+        out._derive()
+        return out
+
+    def scaled(self, shifts: Any) -> Coefficients:
+        """The same blocks with the entry of row ``i`` divided by ``2**shifts[i]`` (the
+        normalisation of ``tsfuzzy._solve.normalise``: a power of two per block and a
+        diagonal congruence by powers of two), so the same solution set and labels.
+
+        The coefficients scale exactly (no entry leaves the normal range: the shifts are
+        capped so), and so do their exact values, hence ``err`` recomputed from the
+        scaled ``Habs`` bounds the scaled system's rounding; an absolute-value entry
+        that would round is rounded up.
+
+        Parameters
+        ----------
+        shifts : (N,) array_like of int
+            One per ``svec`` row (``nrows``).
+
+        Returns
+        -------
+        Coefficients
+            ``self`` when every shift is zero.
+
+        Raises
+        ------
+        ValueError
+            If ``shifts`` has not one integer per row, or a coefficient would leave the
+            normal range.
+        """
+        shifts = np.asarray(shifts)
+        if shifts.shape != (self.nrows,) or (shifts.size and shifts.dtype.kind not in "iu"):
+            raise ValueError(f"shifts must hold one integer per row ({self.nrows}), "
+                             f"got shape {shifts.shape} of {shifts.dtype}")
+        if not shifts.any():
+            return self
+        shift = -shifts.astype(int)
+
+        def exact(v: np.ndarray, sh: np.ndarray) -> np.ndarray:
+            out = np.ldexp(v, sh)
+            if not np.array_equal(np.ldexp(out, -sh), v):
+                raise ValueError("the normalisation would move a coefficient out of the "
+                                 "normal range")
+            return out
+
+        def upward(v: np.ndarray, sh: np.ndarray) -> np.ndarray:
+            out = np.ldexp(v, sh)
+            off = np.ldexp(out, -sh) != v
+            return np.where(off, np.nextafter(out, np.inf), out)
+
+        out = Coefficients.__new__(Coefficients)
+        out.__dict__.update(self.__dict__)
+        if isinstance(self.H, np.ndarray):
+            out.H = exact(self.H, shift[:, None])
+            out.Habs = upward(self.Habs, shift[:, None])
+        else:
+            H, Ha = self.H.tocoo(), self.Habs.tocoo()
+            out.H = sparse.csr_matrix((exact(H.data, shift[H.row]), (H.row, H.col)),
+                                      shape=H.shape)
+            out.Habs = sparse.csr_matrix((upward(Ha.data, shift[Ha.row]), (Ha.row, Ha.col)),
+                                         shape=Ha.shape)
+        out.h0 = exact(self.h0, shift)
+        out.habs0 = upward(self.habs0, shift)
+        out.shifts = self.shifts + shifts.astype(int)
         out._derive()
         return out
 

@@ -15,21 +15,37 @@ __all__ = [
     "FEASIBLE",
     "INFEASIBLE",
     "MARGIN_TOL",
+    "NO_MARGIN",
+    "RULED_OUT",
     "UNDECIDED",
     "FarkasCertificate",
 ]
 
-#: A global design is feasible iff every block's largest eigenvalue is ``< -MARGIN_TOL``.
+#: A global design is feasible iff every strict block's largest eigenvalue (the block
+#: normalised) is proven ``< -MARGIN_TOL max(1, ||x||_inf)``; a bounded Farkas
+#: certificate decides *no_margin* iff it proves ``eps <= MARGIN_TOL`` on the same
+#: blocks: the two are complementary.
+#: Both compare the blocks normalised by powers of two (``tsfuzzy._solve.normalise``):
+#: the margin is relative, the same on every model and under any power-of-two scaling
+#: (Theorem 3's log det form, posed as given, compares its blocks as they are).
 MARGIN_TOL = 1e-9
 #: Verdict of a design whose numbers pass the numpy re-evaluation of every block.
 FEASIBLE = "feasible"
 #: Verdict of a design whose solver's multipliers pass the Farkas check: no decision
 #: variables satisfy the blocks.
 INFEASIBLE = "infeasible"
+#: Verdict of a design whose multipliers pass the bounded Farkas check: no decision
+#: variables give the strict blocks a margin above ``eps <= MARGIN_TOL``
+#: (``FarkasCertificate.eps``), which *feasible* needs; it does not say that no point
+#: satisfies the blocks at all.
+NO_MARGIN = "no_margin"
 #: Verdict of a design that neither certificate decides.
 UNDECIDED = "undecided"
-#: The three verdicts of a design, in this order.
-DESIGN_VERDICTS = (FEASIBLE, INFEASIBLE, UNDECIDED)
+#: The four verdicts of a design, in this order.
+DESIGN_VERDICTS = (FEASIBLE, INFEASIBLE, NO_MARGIN, UNDECIDED)
+#: The verdicts that rule a design out, each by a proof: no solution at all
+#: (*infeasible*), or none with the margin *feasible* needs (*no_margin*).
+RULED_OUT = (INFEASIBLE, NO_MARGIN)
 
 @dataclass(frozen=True)
 class FarkasCertificate:
@@ -46,7 +62,9 @@ class FarkasCertificate:
     Attributes
     ----------
     certified : bool
-        True if the check proves the blocks infeasible.
+        True if the check proves its kind's statement: no solution at all
+        (``"exact"``, the verdict *infeasible*) or none with a margin above ``eps``
+        (``"bounded"``, the verdict *no_margin*).
     message : str
         Why the check did not prove it (``""`` if it did).
     blocks : int
@@ -75,8 +93,9 @@ class FarkasCertificate:
     kind : {"exact", "bounded", ""}
         ``"exact"``: the blocks have no solution at all (``min_eig``, ``delta``,
         ``sigma_min`` are its numbers); ``"bounded"``: no ``x`` makes every strict block
-        ``<= -eps ||x||_inf I`` (weak duality on the box, homogeneous blocks), with
-        ``eps`` below the acceptance margin, so it never contradicts a feasible verdict;
+        ``<= -eps ||x||_inf I`` (weak duality on the box, homogeneous
+        blocks), with ``eps`` at most the acceptance margin, so it is the exact
+        opposite of a feasible verdict (the design's verdict is then *no_margin*);
         ``""`` when nothing is certified.
     eps : float
         The bounded certificate's proven bound (``nan`` if none was formed; also

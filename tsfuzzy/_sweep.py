@@ -14,7 +14,7 @@ from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any
 
-from .results import FEASIBLE, INFEASIBLE, UNDECIDED
+from .results import FEASIBLE, RULED_OUT, UNDECIDED
 
 
 def map_tasks(executor: Executor | None, fn: Callable, tasks: list) -> list:
@@ -28,13 +28,14 @@ def map_tasks(executor: Executor | None, fn: Callable, tasks: list) -> list:
 class Bisection:
     """Outcome of :func:`certified_bisection`.
 
-    ``status`` is ``"bracketed"`` (certified feasible at ``lo``, certified infeasible at
-    ``hi``), ``"unbracketed"`` (feasible at ``lo``, no point above it certified
-    infeasible), ``"above"`` (feasible at the upper end) or ``"below"`` (not certified
+    ``status`` is ``"bracketed"`` (certified feasible at ``lo``, ruled out by a proof at
+    ``hi``: *infeasible*, or *no_margin*, no point with the margin *feasible* needs),
+    ``"unbracketed"`` (feasible at ``lo``, no point above it ruled out), ``"above"`` (feasible at the upper end) or ``"below"`` (not certified
     feasible at the lower end, whose verdict is ``verdict_low``). ``design`` is the design
     at ``lo`` (None for ``"below"``); ``n`` counts the designs, ``undecided`` those that
     neither certificate decided; ``kind_hi`` the kind of the Farkas certificate at ``hi``
-    (``"exact"`` or ``"bounded"``; ``""`` where ``hi`` is not certified infeasible).
+    (``"exact"``: infeasible, or ``"bounded"``: no_margin; ``""`` where ``hi`` is not
+    ruled out).
     ``wide`` is True when a ``"bracketed"`` search ends with its certified bracket
     ``(lo, hi)`` wider than ``narrow`` asks: the undecided designs that the search
     narrowed to lie inside it and are never taken as its end; ``inside`` counts those
@@ -59,8 +60,9 @@ def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
     """Bisect a parameter between certified verdicts of ``design(value)``.
 
     The lower end moves to every certified feasible point; the search interval shrinks
-    to every other point, but only a certified infeasible one becomes the bracket's upper
-    end, so an undecided design is never taken for infeasible. ``split(lo, hi)`` is the
+    to every other point, but only one ruled out by a proof (*infeasible* or
+    *no_margin*) becomes the bracket's upper end, so an undecided design is never taken
+    for infeasible. ``split(lo, hi)`` is the
     next point, ``narrow(lo, hi)`` ends the search; ``narrow`` of the final certified
     bracket says whether it is as narrow as asked (``Bisection.wide``).
     """
@@ -78,17 +80,17 @@ def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
 
     def kind(d: Any) -> str:
         cert = getattr(d, "infeasibility", None)
-        return getattr(cert, "kind", "") if d.verdict == INFEASIBLE else ""
+        return getattr(cert, "kind", "") if d.verdict in RULED_OUT else ""
 
     d_lo = run(lo)
     if not d_lo.feasible:
-        below = lo if d_lo.verdict == INFEASIBLE else math.nan
+        below = lo if d_lo.verdict in RULED_OUT else math.nan
         return Bisection("below", math.nan, below, None, n, undecided, d_lo.verdict,
                          kind(d_lo))
     d_hi = run(hi)
     if d_hi.feasible:
         return Bisection("above", hi, math.nan, d_hi, n, undecided, FEASIBLE)
-    cert_hi = hi if d_hi.verdict == INFEASIBLE else math.nan
+    cert_hi = hi if d_hi.verdict in RULED_OUT else math.nan
     kind_hi = kind(d_hi)
     while not narrow(lo, hi):
         mid = split(lo, hi)
@@ -97,7 +99,7 @@ def certified_bisection(design: Callable[[float], Any], lo: float, hi: float,
             lo, d_lo = mid, d_mid
         else:
             hi = mid
-            if d_mid.verdict == INFEASIBLE:
+            if d_mid.verdict in RULED_OUT:
                 cert_hi, kind_hi = mid, kind(d_mid)
     if not math.isfinite(cert_hi):
         return Bisection("unbracketed", lo, cert_hi, d_lo, n, undecided, FEASIBLE, kind_hi)

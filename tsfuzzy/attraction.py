@@ -224,7 +224,7 @@ class RegionOfAttraction:
     >>> [(h.name, h.status) for h in roa.hypotheses]
     [('certified', 'proven'), ('exact model', 'estimated'), ('inside region', 'proven')]
     >>> round(roa.share, 2), round(roa.ball_radius, 2), round(roa.box_scale, 2)
-    (0.55, 0.92, 0.44)
+    (0.33, 0.55, 0.27)
     """
 
     method: str
@@ -760,7 +760,7 @@ def region_of_attraction(design: Design, sector: SectorModel, *,
     >>> sm = examples.inverted_pendulum().sector
     >>> roa = tsf.attraction.region_of_attraction(tsf.design_quadratic(sm.model), sm)
     >>> roa.status, roa.rests_on, round(roa.share, 3)
-    ('not proven', ('exact model',), 0.175)
+    ('not proven', ('exact model',), 0.101)
     >>> roa.hypothesis("exact model").by[:36]
     'z1 in [9.43459, 17.3719]: estimate: '
 

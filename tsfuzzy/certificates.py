@@ -35,6 +35,7 @@ from .results import (
     FEASIBLE,
     INFEASIBLE,
     MARGIN_TOL,
+    NO_MARGIN,
     UNDECIDED,
     AnswerCheck,
     LMIVerdict,
@@ -139,9 +140,10 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
     same numpy certificates as a design's: **feasible** when the blocks of
     :func:`evaluate_blocks`, re-evaluated at ``variables``, all have their largest
     eigenvalue ``< -margin_tol`` and the gains can be recovered (the slack ``R`` is
-    invertible); **infeasible** when ``multipliers``, one per block, pass the Farkas
-    check of ``tsfuzzy._certify`` (projected onto the certificate's equations and proven
-    positive definite); **undecided** otherwise. The solver's status is not an input.
+    invertible); **infeasible** when ``multipliers``, one per block, pass the exact
+    Farkas check of ``tsfuzzy._certify`` (projected onto the certificate's equations and
+    proven positive definite); **no_margin** when they pass the bounded one (no point
+    has the margin *feasible* needs); **undecided** otherwise. The solver's status is not an input.
 
     The multipliers are those of the bounded form every design solves (minimise ``t``
     with every block ``G_k <= t I`` and every decision entry in ``[-1, 1]``): at
@@ -223,7 +225,8 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
     data.update({k: v for k, v in (("vertices", vertices), ("phi", phi)) if v is not None},
                 **(inputs or {}))
     data = spec.derive(data)
-    coef = _coefficients.Coefficients.of_method(spec, data, r, n, m)
+    # the blocks normalised by powers of two, as a design checks them
+    coef = _solve.normalised(_coefficients.Coefficients.of_method(spec, data, r, n, m))
     nb = len(coef.sizes)
     if multipliers is not None:
         if isinstance(multipliers, (str, bytes, dict)) or not hasattr(multipliers,
@@ -244,17 +247,20 @@ def check_answer(method: str, model: TSModel, variables: dict | None = None,
     if variables is not None:
         values = _answer_variables(spec, variables, r, n, m)
         found = _certify.primal(spec, values, data, r, n, m, margin_tol=margin_tol,
-                                tol=margin_tol, coefficients=coef)
+                                tol=margin_tol, coefficients=coef, shifts=coef.shifts)
         margin, block_margins, message = found.margin, found.block_margins, found.message
         if found.feasible:
             return AnswerCheck(FEASIBLE, margin, block_margins, None, "", nb)
     if multipliers is None:
         return AnswerCheck(UNDECIDED, margin, block_margins, None,
                            f"undecided: {message}; no multipliers were given", nb)
+    # a multiplier of the block as given, as the normalised block's (exact)
+    multipliers = _solve.to_normalised(multipliers, coef.shifts, coef.sizes)
     cert = _certify.farkas(coef, multipliers, margin_tol=margin_tol,
                            redundant=_certify.exact_dependencies(spec, data, r, n, m))
     if cert.certified:
-        return AnswerCheck(INFEASIBLE, margin, block_margins, cert,
+        return AnswerCheck(NO_MARGIN if cert.kind == "bounded" else INFEASIBLE, margin,
+                           block_margins, cert,
                            _certify.infeasible_message(cert),
                            nb)
     return AnswerCheck(UNDECIDED, margin, block_margins, cert,
@@ -283,20 +289,21 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
        the designs' acceptance rule (every strict block's largest eigenvalue
        ``< -margin_tol``, scaled by ``max(1, ||x||_inf)`` for a homogeneous system as
        for the designs; every other ``<= tol``): the returned values are a solution;
-       **infeasible** when the solver's dual multipliers pass the Farkas check of
-       ``tsfuzzy._certify`` (:func:`tsfuzzy._certify.farkas`); **undecided** otherwise,
-       including a solver failure (never an exception).
+       **infeasible** when the solver's dual multipliers pass the exact Farkas check of
+       ``tsfuzzy._certify`` (:func:`tsfuzzy._certify.farkas`), **no_margin** when they
+       pass the bounded one; **undecided** otherwise, including a solver failure (never
+       an exception).
 
     The box matters only for systems with constant terms: a homogeneous system
     (``F_k0 = 0`` for every ``k``, as the designs' conditions) is feasible iff it is
     feasible in the box (scale a solution down), while a solution of a system with
     constants may need coordinates larger than 1 in magnitude: scale the variables so
     that the solutions you look for lie in the box. A feasible verdict is a proof
-    either way; what an infeasible verdict covers is stated by its certificate
-    (:class:`tsfuzzy.results.FarkasCertificate`, its ``kind``): an exact certificate
-    covers every value of the variables, a bounded one (homogeneous systems only) that
-    no point of the box makes the strict blocks as negative as the acceptance margin
-    asks, so it never contradicts a feasible verdict. What is assumed: the coefficients
+    either way; what a verdict that rules the system out covers is stated by its
+    certificate (:class:`tsfuzzy.results.FarkasCertificate`, its ``kind``): an exact
+    certificate (*infeasible*) covers every value of the variables, a bounded one
+    (*no_margin*, homogeneous systems only) that no point makes the strict blocks as
+    negative as the acceptance margin asks, the exact complement of *feasible*. What is assumed: the coefficients
     ``F_kj`` are cvxpy's floating-point evaluation of the expressions, and a certificate
     is a proof for the system with exactly those coefficients. Where a coefficient is a
     sum of products of your constants (``A' P + P A``), it may differ from the exact one
@@ -351,7 +358,10 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
     Examples
     --------
     A Lyapunov inequality of your own, ``A'P + PA < 0`` and ``P > 0``: feasible for a
-    stable ``A``, with the solution ``P``, and certified infeasible for an unstable one.
+    stable ``A``, with the solution ``P``, and ruled out for an unstable one: every
+    multiplier is rank one along an irrational eigenvector, so no exact certificate
+    exists in floats, and the bounded one proves that no point has the margin
+    (*no_margin*).
 
     >>> import cvxpy as cp
     >>> import numpy as np
@@ -366,15 +376,15 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
     True
     >>> unstable = np.array([[1.0, 1.0], [0.0, -1.0]])
     >>> w = tsf.certify_lmis([unstable.T @ P + P @ unstable, -P])
-    >>> w.verdict, w.infeasibility.certified
-    ('infeasible', True)
+    >>> w.verdict, w.infeasibility.certified, w.infeasibility.kind
+    ('no_margin', True, 'bounded')
 
     A decay rate ``A'P + PA + 2 lam P < 0``: the stable ``A`` (eigenvalues -1 and -2)
     has rate 0.5 and not rate 1.5.
 
     >>> decay = lambda lam: [stable.T @ P + P @ stable + 2 * lam * P, -P]
     >>> tsf.certify_lmis(decay(0.5)).verdict, tsf.certify_lmis(decay(1.5)).verdict
-    ('feasible', 'infeasible')
+    ('feasible', 'no_margin')
 
     Constant terms: ``I < P < 0.9 I`` has no solution; with ``2 I`` for ``0.9 I`` the
     solutions (``P = 1.5 I``, ...) lie outside the box ``|P_ij| <= 1``, so write
@@ -405,7 +415,7 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
         status=out.status, solve_time=out.solve_time,
         wall_time=time.perf_counter() - start, objective=out.objective,
         message=out.message, strict=tuple(bool(s) for s in system.coefficients.strict),
-        n_coordinates=system.nx)
+        n_coordinates=system.nx, relative_margin=out.relative_margin)
 
 
 def evaluate_local_blocks(model: TSModel, variables: dict[str, np.ndarray], alpha: float,

@@ -105,11 +105,12 @@ class FeasibilityGrid:
     solver : str
         The cvxpy solver used (``"CLARABEL"`` by default).
     verdict : dict of str to (na, nb) ndarray of str
-        The design's verdict at each point: ``"feasible"``, ``"infeasible"`` (a Farkas
-        certificate) or ``"undecided"``.
+        The design's verdict at each point: ``"feasible"``, ``"infeasible"`` (an exact
+        Farkas certificate), ``"no_margin"`` (a bounded one) or ``"undecided"``.
     kind : dict of str to (na, nb) ndarray of str
-        The kind of the Farkas certificate of each infeasible point, ``"exact"`` or
-        ``"bounded"`` (:class:`tsfuzzy.results.FarkasCertificate`), ``""`` elsewhere.
+        The kind of the Farkas certificate of each point ruled out, ``"exact"``
+        (infeasible) or ``"bounded"`` (no_margin;
+        :class:`tsfuzzy.results.FarkasCertificate`), ``""`` elsewhere.
 
     Examples
     --------
@@ -118,7 +119,7 @@ class FeasibilityGrid:
     >>> g = tsf.regions.feasibility_grid(examples.stabilization_example, [0.0],
     ...                                  [1.0, 1.5], ["quadratic"])
     >>> g.verdict["quadratic"].tolist(), g.counts("quadratic")
-    ([['feasible', 'infeasible']], {'feasible': 1, 'infeasible': 1, 'undecided': 0})
+    ([['feasible', 'infeasible']], {'feasible': 1, 'infeasible': 1, 'no_margin': 0, 'undecided': 0})
     >>> g.methods, g.feasible["quadratic"].shape, g.n_designs
     (('quadratic',), (1, 2), 2)
     >>> g.feasible["quadratic"], g.certified["quadratic"]
@@ -158,8 +159,8 @@ class FeasibilityGrid:
         return {word: int((v == word).sum()) for word in DESIGN_VERDICTS}
 
     def kinds(self, method: str) -> dict[str, int]:
-        """Number of certified infeasible points of ``method`` by the kind of their
-        certificate: ``{"exact": ..., "bounded": ...}``."""
+        """Number of points of ``method`` ruled out, by the kind of their certificate:
+        ``{"exact": ...`` (infeasible) ``, "bounded": ...}`` (no_margin)."""
         k = self.kind[_known(self, method)]
         return {word: int((k == word).sum()) for word in ("exact", "bounded")}
 

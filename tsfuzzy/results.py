@@ -23,6 +23,8 @@ from ._outcomes import (
     FEASIBLE,
     INFEASIBLE,
     MARGIN_TOL,
+    NO_MARGIN,
+    RULED_OUT,
     UNDECIDED,
     FarkasCertificate,
 )
@@ -37,6 +39,8 @@ __all__ = [
     "GAIN_WARNING",
     "INFEASIBLE",
     "MARGIN_TOL",
+    "NO_MARGIN",
+    "RULED_OUT",
     "UNDECIDED",
     "AnswerCheck",
     "AuditResult",
@@ -65,11 +69,12 @@ class AnswerCheck:
 
     Attributes
     ----------
-    verdict : {"feasible", "infeasible", "undecided"}
+    verdict : {"feasible", "infeasible", "no_margin", "undecided"}
         ``"feasible"``: the blocks re-evaluated with numpy at the given variables pass
         the acceptance rule (every largest eigenvalue ``< -margin_tol``) and the gains
-        can be recovered; ``"infeasible"``: the given multipliers pass the Farkas check;
-        ``"undecided"``: neither. The other solver's own status plays no part.
+        can be recovered; ``"infeasible"``: the given multipliers pass the exact Farkas
+        check; ``"no_margin"``: they pass the bounded one (no point with the margin
+        *feasible* needs); ``"undecided"``: neither. The other solver's own status plays no part.
     margin : float
         Largest eigenvalue over every block at the variables (``nan`` without them).
     block_margins : dict of str to float
@@ -117,17 +122,21 @@ class LMIVerdict:
 
     Attributes
     ----------
-    verdict : {"feasible", "infeasible", "undecided"}
+    verdict : {"feasible", "infeasible", "no_margin", "undecided"}
         ``"feasible"``: the blocks re-evaluated with numpy at ``values`` pass the
         acceptance rule of the designs (every strict block's largest eigenvalue
         ``< -margin_tol``, every other ``<= tol``): ``values`` is a solution, a proof;
         ``"infeasible"``: the solver's multipliers pass the Farkas check
-        (``infeasibility.certified``): no values of the variables satisfy the LMIs (see
-        :class:`FarkasCertificate` for what a certificate of each kind covers);
-        ``"undecided"``: neither. The solver's status decides nothing.
+        (``infeasibility.certified``, kind ``"exact"``): no values of the variables
+        satisfy the LMIs; ``"no_margin"``: a bounded certificate proves that no values
+        give the strict blocks the margin *feasible* needs (see :class:`FarkasCertificate` for what a certificate of each
+        kind covers); ``"undecided"``: neither. The solver's status decides nothing.
     margin : float
         The largest eigenvalue over the strict blocks at ``values`` (over every block
         when none is strict); ``nan`` when the solver returned no point.
+    relative_margin : float
+        The same for the blocks normalised by powers of two (``tsfuzzy._solve.
+        normalise``): what the acceptance rule compares with ``-margin_tol``.
     values : dict of str to ndarray
         The solver's numbers for every variable, by ``Variable.name()``, in the
         variable's shape (a symmetric variable as its full matrix). They solve the LMIs
@@ -181,6 +190,7 @@ class LMIVerdict:
     message: str
     strict: tuple = field(repr=False)
     n_coordinates: int = 0
+    relative_margin: float = float("nan")
 
     @property
     def feasible(self) -> bool:
@@ -224,6 +234,11 @@ class Design:
     margin : float
         Largest eigenvalue over every LMI block (the condition asks for all < 0), or
         ``nan`` when there are no numbers to evaluate.
+    relative_margin : float
+        The same for the blocks normalised by powers of two (the solver's problem,
+        ``tsfuzzy._solve.normalise``; nan where the blocks were not normalised, as in
+        Theorem 3's log det form): *feasible* asks it to be proven
+        ``< -MARGIN_TOL max(1, ||x||_inf)``, a scale-free rule.
     status : str
         The solver's status, ``"solver_error"``, or ``"stopped_early"`` (Clarabel was
         stopped once ``t < 0`` was won: by default on large problems; see
@@ -253,12 +268,17 @@ class Design:
         The derivative vertices the condition was posed on.
     model : TSModel
         The model the design was made for.
-    verdict : {"feasible", "infeasible", "undecided"}
-        ``"feasible"``: the numbers pass the numpy re-evaluation (``feasible``);
-        ``"infeasible"``: the solver's dual multipliers pass the Farkas check
-        (``infeasibility.certified``): no decision variables satisfy the blocks;
-        ``"undecided"``: neither (a point within a thin band of the frontier, an
-        inaccurate solver, a solver error). The solver's status decides nothing.
+    verdict : {"feasible", "infeasible", "no_margin", "undecided"}
+        ``"feasible"``: the numbers pass the numpy re-evaluation (``feasible``): every
+        strict block is proven below ``-MARGIN_TOL max(1, ||x||_inf)``;
+        ``"infeasible"``: the solver's dual multipliers pass the exact Farkas check
+        (``infeasibility.certified``, kind ``"exact"``): no decision variables satisfy
+        the blocks; ``"no_margin"``: they pass the bounded one (kind ``"bounded"``):
+        no decision variables give the strict blocks the margin *feasible*
+        needs (``infeasibility.eps <= MARGIN_TOL``), the exact complement of
+        *feasible*; ``"undecided"``: none of these (a point within a thin band of the
+        frontier, an inaccurate solver, a solver error). The solver's status decides
+        nothing.
     infeasibility : FarkasCertificate or None
         The Farkas check of a design that is not feasible (None for a feasible one, and
         for Theorem 3's log det form, which has no such check).
@@ -310,6 +330,7 @@ class Design:
     path: str = ""
     fallback: str = ""
     specs: Any = field(default=None, repr=False)
+    relative_margin: float = float("nan")
 
     def __post_init__(self) -> None:
         if self.verdict != FEASIBLE:  # no gains from a design that is not feasible
@@ -376,6 +397,9 @@ class Design:
             return
         if self.verdict == INFEASIBLE:
             why = "is infeasible (certified)"
+        elif self.verdict == NO_MARGIN:
+            why = ("has no margin (certified: no solution with the margin feasibility "
+                   "needs)")
         elif self.verdict == UNDECIDED:
             why = "is undecided (neither certified feasible nor certified infeasible)"
         else:

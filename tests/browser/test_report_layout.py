@@ -5,12 +5,16 @@ Run after the book is built (``make book``), by ``make browser-test``. On the re
 
 * no table is wider than the content column, none scrolls sideways, and no cell holds
   content (a formula) wider than itself;
+* no formula (MathJax) reaches past the right edge of its cell (a cell that clips it
+  does not scroll, so the check above does not see it);
 * every verdict cell (``book/_ext/verdicts.py`` marks them) holds at least one badge,
   and every badge holds one of the six words, with its own colour, the same on both
   pages, its text readable on its background (contrast at least 4.5:1) in the light
-  and in the dark theme;
+  and in the dark theme; every *finding* badge of the report says, after its word, what
+  it found;
 * the summary is there on both pages, with one badge and count per verdict, and its
-  counts are those of the report's rows (counted here again from the badges);
+  counts are those of the report's rows (counted here again from the badges); after
+  each count it lists exactly the rows of that verdict, each a link to its row;
 * the report's evidence opens (``<details>``) and holds the *Computed here* text.
 
 Screenshots of both pages at 1280 px, light and dark, go to ``_build/screenshots/``.
@@ -75,26 +79,39 @@ _TABLES = """() => {
                 overflowing: Array.from(t.querySelectorAll('td, th'))
                     .filter(c => c.scrollWidth > c.clientWidth + 1)
                     .map(c => `${c.scrollWidth} px in ${c.clientWidth}: `
-                              + c.textContent.trim().slice(0, 60))};
+                              + c.textContent.trim().slice(0, 60)),
+                // formulas that reach past the right edge of their cell (clipped)
+                clipped: Array.from(t.querySelectorAll('td mjx-container, th mjx-container'))
+                    .filter(m => m.getBoundingClientRect().right
+                                 > m.closest('td, th').getBoundingClientRect().right + 1)
+                    .map(m => `${m.closest('td, th').className}: `
+                              + m.closest('td, th').textContent.trim().slice(0, 60))};
     });
 }"""
 
 # Every badge and every verdict cell, with the colours of each badge.
 _BADGES = """() => {
+    // the verdict word of a badge (a finding's badge adds, after it, what it found)
+    const word = b => (b.querySelector('.tsf-badge-word') || b).textContent.trim();
     const badges = Array.from(document.querySelectorAll('main .tsf-badge')).map(b => {
         const cs = getComputedStyle(b);
-        return {text: b.textContent.trim(), cls: b.className, color: cs.color,
+        const gist = b.querySelector('.tsf-badge-gist');
+        return {text: word(b), gist: gist ? gist.textContent.trim() : null,
+                cls: b.className, color: cs.color,
                 background: cs.backgroundColor, border: cs.borderTopColor,
                 inCell: !!b.closest('.tsf-verdict-cell'),
                 inSummary: !!b.closest('.tsf-verdict-summary')};
     });
     const cells = Array.from(document.querySelectorAll('main .tsf-verdict-cell')).map(c => ({
         text: c.textContent.trim().slice(0, 80),
-        badges: Array.from(c.querySelectorAll('.tsf-badge')).map(b => b.textContent.trim()),
+        badges: Array.from(c.querySelectorAll('.tsf-badge')).map(word),
+        row: (c.closest('tr') || {}).id || null,
         report: !!c.closest('table.tsf-report-table')}));
     const summary = Array.from(document.querySelectorAll('main .tsf-verdict-summary li')).map(
         li => ({badge: (li.querySelector('.tsf-badge') || {}).textContent,
-                count: (li.querySelector('.tsf-count') || {}).textContent}));
+                count: (li.querySelector('.tsf-count') || {}).textContent,
+                rows: Array.from(li.querySelectorAll('a.tsf-row-link')).map(
+                    a => ({text: a.textContent.trim(), href: a.getAttribute('href')}))}));
     const title = (document.querySelector('main .tsf-summary-title') || {}).textContent;
     return {badges, cells, summary, title};
 }"""
@@ -164,6 +181,8 @@ def test_no_table_is_wider_than_the_column(pages, path):
                           f"{t['scroll']} in {t['client']}" for t in wide))
     cut = [f"#{t['where']} table {t['k']}: {c}" for t in tables for c in t["overflowing"]]
     assert not cut, f"{path}: cells whose content is wider than the cell: {cut}"
+    clipped = [f"#{t['where']} table {t['k']}: {c}" for t in tables for c in t["clipped"]]
+    assert not clipped, f"{path}: formulas past the right edge of their cell: {clipped}"
 
 
 @pytest.mark.parametrize("path", PAGES)
@@ -178,6 +197,13 @@ def test_every_verdict_cell_holds_verdict_badges(pages, path):
         # every table of the report is laid out in three columns with its verdicts
         assert all("tsf-report-table" in t["classes"] for t in seen["tables"]), seen["tables"]
         assert sum(t["rows"] for t in seen["tables"]) == sum(c["report"] for c in seen["cells"])
+        # every finding says what it found, in a few words
+        findings = [b for b in seen["badges"] if b["text"] == "finding" and b["inCell"]]
+        assert findings, f"{path}: no finding"
+        mute = [b["cls"] for b in findings if not b["gist"]]
+        assert not mute, f"{path}: finding badges that do not say what was found: {mute}"
+        long = [b["gist"] for b in findings if len(b["gist"].split()) > 12]
+        assert not long, f"{path}: finding badges longer than a few words: {long}"
 
 
 def test_each_verdict_has_its_own_colour_the_same_on_both_pages(pages):
@@ -207,6 +233,25 @@ def test_the_summary_counts_the_report_rows_on_both_pages(pages):
         assert list(summary) == list(VERDICTS), (path, seen["summary"])
         assert summary == expected, (path, summary, expected)
         assert seen["title"].startswith(f"{len(rows)} rows of the"), (path, seen["title"])
+
+
+def test_the_summary_lists_the_rows_of_each_count_on_both_pages(pages):
+    report = pages["book/report.html", "light"]
+    rows = [(c["row"], c["badges"]) for c in report["cells"] if c["report"]]
+    assert all(row for row, _ in rows), "report rows without an id"
+    assert len({row for row, _ in rows}) == len(rows), "two report rows with the same id"
+    expected = {v: [row for row, verdicts in rows if v in verdicts] for v in VERDICTS}
+    for path in PAGES:
+        prefix = "" if path == "book/report.html" else "report.html"
+        for item in pages[path, "light"]["summary"]:
+            verdict = item["badge"].strip()
+            hrefs = [link["href"] for link in item["rows"]]
+            assert hrefs == [f"{prefix}#{row}" for row in expected[verdict]], (
+                path, verdict, hrefs, expected[verdict])
+            assert len(hrefs) == int(item["count"]), (path, verdict, hrefs, item["count"])
+            # the number shown is the row's number
+            assert [link["text"] for link in item["rows"]] == [
+                row.rsplit("-", 1)[1] for row in expected[verdict]], (path, item)
 
 
 def test_the_evidence_opens_and_holds_the_computed_values(server, browser):

@@ -9,7 +9,9 @@ solver:
 * ``"feasible"`` when the blocks re-evaluated at the returned numbers pass the
   acceptance rule (:func:`tsfuzzy._certify.accept`) and the slack matrix is invertible;
 * ``"infeasible"`` when, for the bounded form, the solver's dual multipliers of the block
-  constraints pass the Farkas check (:func:`tsfuzzy._certify.farkas`);
+  constraints pass the exact Farkas check (:func:`tsfuzzy._certify.farkas`), and
+  ``"no_margin"`` when they pass the bounded one (no point has the margin
+  ``"feasible"`` needs);
 * ``"undecided"`` otherwise. The solver's status decides nothing.
 
 One idea per module, the data flowing one way:
@@ -25,6 +27,7 @@ One idea per module, the data flowing one way:
 ``problem``         :class:`Compiled`: the three paths of one formulation, the choice
 ``cache``           the LRU cache of compiled problems, bounded by entries and bytes
 ``expressions``     a user's LMIs (cvxpy expressions) as blocks of coefficients
+``normalise``       every block scaled by powers of two, before the solve and checks
 ==================  =================================================================
 
 ``pose`` is the one entry of every design, Theorem 3 and ``certify_lmis``
@@ -61,6 +64,7 @@ caller: it becomes an :class:`Outcome` with status ``"solver_error"``, verdict
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -69,16 +73,17 @@ from typing import Any
 import numpy as np
 
 from .._certify import accept, exact_dependencies, farkas, infeasible_message, primal
-from .._coefficients import Coefficients
-from .._outcomes import FEASIBLE, INFEASIBLE, UNDECIDED, FarkasCertificate
+from .._coefficients import Coefficients, shift_matrices
+from .._outcomes import FEASIBLE, INFEASIBLE, NO_MARGIN, UNDECIDED, FarkasCertificate
 from .._validation import comparable
 from ..lmis import BlockLabel
 from ..methods import Method
 from ..specs import with_specs
 from .cache import CacheInfo, LRUCache
 from .clarabel import EARLY_STOP_RES, STOPPED_EARLY, early_stop_rule, run_clarabel
-from .direct import DIRECT_MIN_ENTRIES, bounded_form, solve_bounded
+from .direct import DIRECT_MIN_ENTRIES, bounded_form, normalised, solve_bounded
 from .formulation import Formulation
+from .normalise import to_normalised
 from .options import (
     CLARABEL,
     DEFAULTS,
@@ -115,12 +120,14 @@ __all__ = [
     "clear_cache",
     "compiled",
     "early_stop_rule",
+    "normalised",
     "pose",
     "run_clarabel",
     "set_cache_limits",
     "solve_and_certify",
     "solve_bounded",
     "solver_name",
+    "to_normalised",
 ]
 
 #: The cache of compiled problems holds at most this many entries ...
@@ -192,6 +199,8 @@ class Outcome:
     message: str = ""
     margin: float = float("nan")
     block_margins: dict = field(default_factory=dict)
+    #: the largest eigenvalue of the normalised strict blocks (what the rule compares)
+    relative_margin: float = float("nan")
     family_margins: dict = field(default_factory=dict)
     K: np.ndarray | None = None
     L: np.ndarray | None = None
@@ -242,8 +251,29 @@ def solve_and_certify(form: Formulation, options: SolveOptions, *, margin_tol: f
         again = prob.solve(form.data, options, early_stop=None)
         out = _outcome(form, again, options, margin_tol=margin_tol, tol=tol, prob=prob)
         out.solve_time += first.solve_time
+    else:
+        out = _outcome(form, first, options, margin_tol=margin_tol, tol=tol, prob=prob)
+    return _refine(out, lambda opts: _outcome(
+        form, prob.solve(form.data, opts, early_stop=None), opts, margin_tol=margin_tol,
+        tol=tol, prob=prob), options)
+
+
+def _refine(out: Outcome, again: Any, options: SolveOptions) -> Outcome:
+    """``out``, or the answer of a second solve at Clarabel's tightened tolerances
+    (:meth:`SolveOptions.refined`) when ``out`` is undecided and the second is decided;
+    ``solve_time`` is then the sum of both runs and the message says so."""
+    tight = options.refined() if out.verdict == UNDECIDED else None
+    if tight is None or out.status == "solver_error":
         return out
-    return _outcome(form, first, options, margin_tol=margin_tol, tol=tol, prob=prob)
+    second = again(tight)
+    if second.verdict == UNDECIDED:
+        out.solve_time += second.solve_time
+        return out
+    second.solve_time += out.solve_time
+    note = ("decided by a second solve at tightened tolerances (the first was "
+            "undecided)")
+    second.message = f"{second.message}; {note}" if second.message else note
+    return second
 
 
 def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
@@ -257,14 +287,18 @@ def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
                   P=np.full((r, n, n), np.nan), options=options, path=raw.path,
                   fallback=raw.fallback)
     coef = raw.coefficients
+    shifts = raw.shifts
     if coef is None and prob is not None and form.objective == "bounded" \
             and not form.scale_corners:  # a sweep's map serves both checks
         coef = prob.coefficients(form.data)
+    if coef is not None and shifts is not None:  # the blocks as the solver had them
+        coef = coef.scaled(np.asarray(shifts) - coef.shifts)
     if raw.values is not None:
         found = primal(method, raw.values, form.data, r, n, m, margin_tol=margin_tol,
-                       tol=tol, status=raw.status, coefficients=coef)
+                       tol=tol, status=raw.status, coefficients=coef, shifts=shifts)
         out.block_margins, out.family_margins = found.block_margins, found.family_margins
         out.margin, out.message = found.margin, found.message
+        out.relative_margin = found.relative_margin
         if found.gains is not None:
             out.K, out.L, out.P = found.gains
         else:
@@ -272,33 +306,55 @@ def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
         if found.feasible:
             out.verdict = FEASIBLE
     if not out.feasible and farkas_check and form.objective == "bounded":
-        _infeasibility(out, form, raw.duals, coef, margin_tol)
+        _infeasibility(out, form, raw.duals, coef, margin_tol, shifts)
     return out
 
 
 def _infeasibility(out: Outcome, form: Formulation, duals: object,
-                   coef: Coefficients | None, margin_tol: float) -> None:
+                   coef: Coefficients | None, margin_tol: float,
+                   shifts: np.ndarray | None = None) -> None:
     """Run the Farkas check on the multipliers and set the verdict and message.
 
     ``coef`` are the blocks' coefficients when the direct assembly or a sweep's
-    coefficient map already gave them; otherwise they are evaluated here.
+    coefficient map already gave them (normalised as the solver had them); otherwise
+    they are evaluated here and normalised by the rows' ``shifts`` of the solve.
     """
     if form.scale_corners:  # pragma: no cover - the bounded forms have none
         out.infeasibility = FarkasCertificate(False, "the blocks are posed scaled")
     else:
         if coef is None and duals is not None:
             coef = Coefficients.of_method(form.method, form.data, form.r, form.n, form.m)
-        out.infeasibility = farkas(
+            if shifts is not None:
+                coef = coef.scaled(np.asarray(shifts))
+        out.infeasibility = _as_given(farkas(
             coef, duals, margin_tol=margin_tol,
-            redundant=exact_dependencies(form.method, form.data, form.r, form.n, form.m))
+            redundant=exact_dependencies(form.method, form.data, form.r, form.n, form.m)),
+            coef)
     _decide_infeasibility(out)
 
 
+def _as_given(cert: FarkasCertificate, coef: Coefficients) -> FarkasCertificate:
+    """``cert`` with its multipliers for the blocks as given (entry ``(i, j)`` of the
+    normalised block's divided by ``2**sh_ij``, then scaled to total trace 1), as
+    :func:`tsfuzzy.evaluate_blocks` gives the blocks; the proof was made on the
+    normalised ones (``tsfuzzy._solve.normalise``)."""
+    if not cert.multipliers or not coef.shifts.any():
+        return cert
+    labels = [lab for lab, _ in cert.multipliers]
+    mats = [np.ldexp(np.asarray(Z, dtype=float), -S) for (_, Z), S in
+            zip(cert.multipliers, shift_matrices(coef.shifts, coef.sizes), strict=True)]
+    total = sum(float(np.trace(Z)) for Z in mats)
+    if total > 0:
+        mats = [Z / total for Z in mats]
+    return dataclasses.replace(cert, multipliers=tuple(zip(labels, mats, strict=True)))
+
+
 def _decide_infeasibility(out: Outcome) -> None:
-    """The verdict and message of ``out`` from its Farkas check (``out.infeasibility``)."""
+    """The verdict and message of ``out`` from its Farkas check (``out.infeasibility``):
+    ``"infeasible"`` from an exact certificate, ``"no_margin"`` from a bounded one."""
     cert = out.infeasibility
     if cert.certified:
-        out.verdict = INFEASIBLE
+        out.verdict = NO_MARGIN if cert.kind == "bounded" else INFEASIBLE
         out.message = infeasible_message(cert)
     else:
         note = f"undecided: no Farkas certificate ({cert.message})"
@@ -377,6 +433,7 @@ def certify_coefficients(coef: Coefficients, options: SolveOptions, *, margin_to
     """
     if options.solver != CLARABEL or options.objective != "bounded":
         raise ValueError("the blocks are solved with Clarabel in the bounded form")
+    coef = normalised(coef)  # each block normalised by powers of two, as a design's
     out, duals = _coefficient_run(coef, options, options.early_stop_on("direct"),
                                   margin_tol, tol)
     if out.status == STOPPED_EARLY and not out.feasible:  # never decided by the stop
@@ -384,9 +441,17 @@ def certify_coefficients(coef: Coefficients, options: SolveOptions, *, margin_to
         out, duals = _coefficient_run(coef, options, None, margin_tol, tol)
         out.solve_time += first
     if not out.feasible:
-        out.infeasibility = farkas(coef, duals, margin_tol=margin_tol)
+        out.infeasibility = _as_given(farkas(coef, duals, margin_tol=margin_tol), coef)
         _decide_infeasibility(out)
-    return out
+
+    def again(opts: SolveOptions) -> Outcome:
+        second, duals2 = _coefficient_run(coef, opts, None, margin_tol, tol)
+        if not second.feasible:
+            second.infeasibility = _as_given(farkas(coef, duals2, margin_tol=margin_tol),
+                                             coef)
+            _decide_infeasibility(second)
+        return second
+    return _refine(out, again, options)
 
 
 def _coefficient_run(coef: Coefficients, options: SolveOptions, rho: float | None,
@@ -410,9 +475,18 @@ def _coefficient_run(coef: Coefficients, options: SolveOptions, rho: float | Non
     out.values = {"x": x[:coef.nx]}
     homogeneous = not coef.habs0.any()  # then margins are compared at |x| <= 1
     scale = max(1.0, float(np.abs(x[:coef.nx]).max(initial=0.0))) if homogeneous else 1.0
-    ok, out.margin, out.message, out.block_margins = accept_coefficients(
+    ok, out.relative_margin, out.message, _ = accept_coefficients(
         coef, coef.top_eigenvalues(x[:coef.nx]), margin_tol=margin_tol, tol=tol,
         status=status, scale=scale)
+    # the margins reported are those of the blocks as given (the rule compared the
+    # normalised ones)
+    given = coef.scaled(-coef.shifts)
+    top = np.empty(len(given.sizes))
+    for (idx, _), S in zip(given.groups.values(), given.blocks_at(x[:coef.nx]), strict=True):
+        top[idx] = np.linalg.eigvalsh(S)[:, -1]
+    out.block_margins = {lab: float(v) for lab, v in zip(coef.labels, top, strict=True)}
+    strict = np.asarray(coef.strict, dtype=bool)
+    out.margin = float(np.max(top[strict] if strict.any() else top))
     if ok:
         out.verdict = FEASIBLE
     return out, duals

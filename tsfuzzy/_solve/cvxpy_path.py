@@ -19,6 +19,7 @@ from .._coefficients import group_variables
 from ..lmis import VariableSpec
 from .cache import buffer_bytes
 from .formulation import Formulation, congruences, duplication
+from .normalise import block_diagonal_scales
 
 #: The estimated bytes of a cvxpy problem before it is compiled, per distinct node of
 #: its expressions (:func:`expression_nodes`). An estimate, not a measurement:
@@ -60,8 +61,16 @@ def expression_nodes(problem: cp.Problem) -> tuple[int, int]:
     return len(expanded), sum(expanded[id(node)] for node in roots)
 
 
+#: The data path of the blocks' scale parameters (not an entry of any model data).
+BLOCK_SCALE = "__block_scale__"
+
+
 class CvxpyProblem:
     """The cvxpy problem of a formulation, with its parameters, leaves and blocks.
+
+    The bounded form poses ``F_k(x) <= t diag(w_k)``: the normalised block
+    ``G_k(x) <= t I`` (:mod:`tsfuzzy._solve.normalise`), with ``w_k`` a parameter set at
+    each solve, so that every path solves the same problem.
 
     Its size (:meth:`nbytes`) is an estimate from the nodes of its expressions, counted
     once when it is built (:data:`TREE_BYTES_PER_NODE`, and :data:`COMPILED_BYTES` once
@@ -77,6 +86,9 @@ class CvxpyProblem:
         self.leaves: list[cp.Variable] = []
         V = group_variables(specs, self._variable)
         self.t = cp.Variable(name="t") if form.objective == "bounded" else None
+        #: per block of the bounded form, the diagonal parameter ``w_k`` of
+        #: ``F_k <= t diag(w_k)`` (the normalised block, :mod:`tsfuzzy._solve.normalise`)
+        self.block_scales: list[cp.Parameter] = []
         constraints = self._constraints(form.method.blocks(V, data, cp.bmat))
         self.block_constraints = list(constraints)
         if form.objective == "bounded":
@@ -148,18 +160,32 @@ class CvxpyProblem:
                     G = D @ G @ D
                 s = G.shape[0]
                 if self.form.objective == "bounded":
-                    out.append(self.t * np.eye(s) - G >> 0 if self.form.svec
-                               else self.t * np.eye(s) - 0.5 * (G + G.T) >> 0)
+                    w = cp.Parameter(s, nonneg=True, value=np.ones(s))
+                    self.block_scales.append(w)
+                    self.params[w.id] = (BLOCK_SCALE, len(self.block_scales) - 1)
+                    tw = cp.diag(self.t * w)
+                    out.append(tw - G >> 0 if self.form.svec
+                               else tw - 0.5 * (G + G.T) >> 0)
                 elif fam in strict:
                     out.append(0.5 * (G + G.T) << -self.form.eps * np.eye(s))
                 else:
                     out.append(0.5 * (G + G.T) << 0)
         return out
 
-    def parameter_values(self, data: dict) -> dict[int, np.ndarray]:
-        """Map parameter ids to their values in ``data``."""
+    def parameter_values(self, data: dict, shifts: np.ndarray | None = None,
+                         sizes: list[int] | None = None) -> dict[int, np.ndarray]:
+        """Map parameter ids to their values in ``data``; the blocks' diagonal scales
+        ``w_k`` from the rows' ``shifts`` (blocks of ``sizes``;
+        :func:`~tsfuzzy._solve.normalise.block_diagonal_scales`), ones without them
+        (the fast path normalises the rows itself)."""
+        scales = (None if shifts is None else block_diagonal_scales(shifts, sizes))
         out = {}
         for pid, path in self.params.items():
+            if path[0] == BLOCK_SCALE:
+                k = path[1]
+                out[pid] = (np.ones(self.block_scales[k].shape) if scales is None
+                            else scales[k])
+                continue
             v = data
             for step in path:
                 v = v[step]

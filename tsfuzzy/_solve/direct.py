@@ -4,8 +4,10 @@ Large bounded-form problems (at least :data:`DIRECT_MIN_ENTRIES` block entries) 
 compiled by cvxpy at all: every block is evaluated once on affine variables
 (:class:`tsfuzzy._coefficients.Coefficients`, the unit basis of the decision entries), which
 gives its coefficients exactly, and the same problem is solved (same variables, box and
-objective) without cvxpy's per-expression compilation, which dominates at scale. The same
-coefficients serve the Farkas check of an infeasible answer. ``tests/test_solve.py``
+objective) without cvxpy's per-expression compilation, which dominates at scale. Every block is
+normalised by powers of two first (:mod:`tsfuzzy._solve.normalise`); the same normalised
+coefficients serve the checks of the answer, the Farkas check of an infeasible one
+included. ``tests/test_solve.py``
 checks the assembly against the blocks evaluated in numpy and its answers against
 ``problem.solve``.
 """
@@ -23,6 +25,7 @@ from .cache import buffer_bytes
 from .clarabel import run_clarabel
 from .fast_path import clarabel_settings, cvxpy_status
 from .formulation import Formulation
+from .normalise import coefficient_shifts
 
 #: Bounded-form problems with at least this many block entries (sum of the squared block
 #: sizes) take the direct path by default (``path="auto"``): there cvxpy's compilation
@@ -80,6 +83,13 @@ def solve_bounded(coef: Coefficients, settings: dict, early_stop: float | None =
     return status, solve_time, x, duals
 
 
+def normalised(coef: Coefficients) -> Coefficients:
+    """``coef`` with every block normalised by powers of two
+    (:mod:`tsfuzzy._solve.normalise`): what the direct path and ``certify_lmis`` solve
+    and check."""
+    return coef.scaled(coefficient_shifts(coef))
+
+
 class Direct:
     """The bounded form at ``A x + s = b``: the box ``|x| <= 1`` above the blocks' svec
     rows, ``-svec(I)`` in the column of ``t``, ``min t``."""
@@ -107,7 +117,7 @@ class Direct:
     def assemble(self, data: dict) -> tuple[Any, np.ndarray, list, Coefficients]:
         """``(A, b, cones, coefficients)`` of the bounded form at ``data``."""
         f = self.form
-        coef = Coefficients.of_method(f.method, data, f.r, f.n, f.m)
+        coef = normalised(Coefficients.of_method(f.method, data, f.r, f.n, f.m))
         _, _, A, b, cones = bounded_form(coef)
         return A, b, cones, coef
 
@@ -118,9 +128,9 @@ class Direct:
     def solve(self, data: dict, settings: dict, early_stop: float | None = None,
               ) -> tuple[str, float, np.ndarray | None, np.ndarray | None, Coefficients]:
         """``(status, solve_time, x, duals, coefficients)`` of one Clarabel run
-        (:func:`solve_bounded` on the blocks' coefficients at ``data``)."""
+        (:func:`solve_bounded` on the blocks' coefficients at ``data``, normalised)."""
         f = self.form
-        coef = Coefficients.of_method(f.method, data, f.r, f.n, f.m)
+        coef = normalised(Coefficients.of_method(f.method, data, f.r, f.n, f.m))
         return (*solve_bounded(coef, settings, early_stop), coef)
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from scipy import sparse
 from .cache import buffer_bytes
 from .clarabel import STOPPED_EARLY, run_clarabel
 from .cvxpy_path import CvxpyProblem
+from .normalise import normalise_rows, row_shifts
 
 
 def clarabel_settings(settings: dict) -> Any:
@@ -157,17 +158,27 @@ class FastPath:
 
     def solve(self, values: dict[int, np.ndarray], settings: dict,
               early_stop: float | None = None,
-              ) -> tuple[str, float, np.ndarray | None, np.ndarray | None]:
-        """``(status, solve_time, x, duals)``: the block multipliers are the PSD cones of
-        Clarabel's ``z``, which cvxpy lays out after the zero and nonnegative cones in the
-        order of the block constraints, each in Clarabel's svec (a wrong reading can only
-        fail the Farkas check)."""
+              ) -> tuple[str, float, np.ndarray | None, np.ndarray | None,
+                         np.ndarray | None]:
+        """``(status, solve_time, x, duals, shifts)``: the block multipliers are the
+        PSD cones of Clarabel's ``z``, which cvxpy lays out after the zero and nonnegative
+        cones in the order of the block constraints, each in Clarabel's svec (a wrong
+        reading can only fail the Farkas check). Each svec row of the blocks is divided
+        by ``2**shifts[i]`` before the solve (:mod:`tsfuzzy._solve.normalise`; the
+        scales of the cvxpy problem's ``W_k`` are 1 here), so the multipliers are those
+        of the normalised blocks; ``shifts`` is None when the cones are not only the
+        blocks' (then nothing is normalised)."""
         A, b = self.data(values)
+        shifts = None
+        if self.psd_ok:  # each block normalised by powers of two (normalise)
+            tcol = self.slices[-1][0]
+            shifts = row_shifts(A, b, self.psd_start, self.psd_sizes, tcol)
+            A, b = normalise_rows(A, b, self.psd_start, shifts, tcol)
         status, solve_time, x, z = run_clarabel(self.P, self.q, A, b, self.cones,
                                                 clarabel_settings(settings), early_stop)
         status = cvxpy_status(status)
         duals = z[self.psd_start:] if self.psd_ok and z is not None else None
-        return status, solve_time, x, duals
+        return status, solve_time, x, duals, shifts
 
     def value(self, k: int, x: np.ndarray) -> np.ndarray:
         """Entries of the ``k``-th variable (``k = len(specs)``: ``t``)."""

@@ -76,6 +76,13 @@ DIRECT_DEFAULTS: dict[str, Any] = {"iterative_refinement_enable": False,
 #: the problem is solved again to Clarabel's own tolerances, so a verdict is never
 #: decided by the stop.
 EARLY_STOP = 0.1
+#: Clarabel's tolerances of the second solve of a bounded form left undecided: a
+#: solver's multipliers (and point) are accurate to about its tolerances, which is what
+#: leaves a bounded certificate with ``eps`` just above the acceptance margin, or a point
+#: just short of it; the design is solved once more to these (more iterations, often
+#: ``optimal_inaccurate``: the status decides nothing) and the checks run again. The first
+#: answer stands if the second decides nothing either.
+REFINE: dict[str, float] = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12}
 #: The settings of SCS 3 (``scs.SCS(data, cone, **settings)``), and the two that cvxpy
 #: translates (``eps``, ``use_indirect``). ``tests/test_solve_options.py`` asks SCS to
 #: accept each of them.
@@ -220,6 +227,21 @@ class SolveOptions:
     def without_early_stop(self) -> SolveOptions:
         """The same options solving to the solver's tolerances."""
         return SolveOptions(self.solver, self.settings, None, self.path, self.objective)
+
+    def refined(self) -> SolveOptions | None:
+        """The options of the second solve of an undecided bounded form
+        (:data:`REFINE`: Clarabel's tolerances tightened where the caller's are looser,
+        no early stop); None when they would not change (another solver, or tolerances
+        already at least as tight)."""
+        if self.solver != CLARABEL or self.objective != "bounded":
+            return None
+        settings = dict(self.settings)
+        tighter = {k: v for k, v in REFINE.items() if settings.get(k, 1.0) > v}
+        if not tighter:
+            return None
+        settings.update(tighter)
+        return SolveOptions(self.solver, tuple(settings.items()), None, self.path,
+                            self.objective)
 
 
 @functools.lru_cache(maxsize=2)

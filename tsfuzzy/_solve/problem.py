@@ -26,10 +26,11 @@ from .._bilinear import BilinearMap, NotBilinear
 from .._coefficients import CoefficientMap, Coefficients
 from .cache import buffer_bytes
 from .cvxpy_path import CvxpyProblem
-from .direct import DIRECT_MIN_ENTRIES, Direct
+from .direct import DIRECT_MIN_ENTRIES, Direct, normalised
 from .fast_path import FastPath
 from .formulation import Formulation, duplication
 from .logdet import LogDet
+from .normalise import to_normalised
 from .options import CLARABEL, SolveOptions
 
 #: A small compiled problem builds its coefficient map for the Farkas check at this
@@ -68,6 +69,10 @@ class RawSolution:
         The path taken.
     fallback : str
         Why the path asked for was not taken ("" if it was).
+    shifts : (N,) ndarray of int or None
+        The power of two each svec row of the blocks was divided by before the solve
+        (:mod:`tsfuzzy._solve.normalise`; the multipliers are those of the normalised
+        blocks); None where the blocks were solved as given.
     """
 
     status: str
@@ -79,6 +84,7 @@ class RawSolution:
     coefficients: Coefficients | None = None
     path: str = "cvxpy"
     fallback: str = ""
+    shifts: np.ndarray | None = None
 
 
 class Compiled:
@@ -271,28 +277,44 @@ class Compiled:
                         status, time_, x, duals, coef = self.direct.solve(
                             data, options.solver_settings("direct"), rho)
                         return self._read(status, time_, x, self.direct.value, duals,
-                                          coef, path, fallback)
+                                          coef, path, fallback, coef.shifts)
                     cvx = self.cvxpy_for(data)
                     values_in = cvx.parameter_values(data)
                     if path == "fast":
                         fast = self._fast_path(values_in)
                         if fast is not None:
-                            status, time_, x, duals = fast.solve(
+                            status, time_, x, duals, shifts = fast.solve(
                                 values_in, options.solver_settings("fast"), rho)
                             return self._read(status, time_, x, fast.value, duals, None,
-                                              path, fallback)
+                                              path, fallback, shifts)
                         note = f"fast path unavailable: {self.fast_error}"
                         fallback = f"{fallback}; {note}" if fallback else note
+                    coef, shifts = self._normalisation(data)
+                    if shifts is not None:
+                        values_in = cvx.parameter_values(data, shifts, coef.sizes)
                     status, time_, value, duals = cvx.solve(
                         values_in, options.solver, options.solver_settings("cvxpy"))
+                    if duals is not None and shifts is not None:
+                        # the multipliers of F_k <= t W_k, as the normalised blocks' own
+                        duals = to_normalised(duals, shifts, coef.sizes)
                     return self._read(status, time_, True if value else None,
                                       (lambda k, _: value(k)) if value else None, duals,
-                                      None, "cvxpy", fallback)
+                                      coef, "cvxpy", fallback, shifts)
             except Exception as exc:  # noqa: BLE001 - no solver exception reaches a caller
                 return RawSolution("solver_error", float("nan"), float("nan"), None,
                                    f"the solver failed ({options.solver}): "
                                    f"{type(exc).__name__}: {exc}", path=path,
                                    fallback=fallback)
+
+    def _normalisation(self, data: dict) -> tuple[Coefficients | None, np.ndarray | None]:
+        """``(coefficients, shifts)`` of the bounded form at ``data`` for
+        ``problem.solve``: the blocks normalised (:mod:`tsfuzzy._solve.normalise`) and
+        the shifts of their rows; ``(None, None)`` for other forms."""
+        f = self.form
+        if f.objective != "bounded" or f.scale_corners:
+            return None, None
+        coef = normalised(Coefficients.of_method(f.method, data, f.r, f.n, f.m))
+        return coef, coef.shifts
 
     def _fast_path(self, values_in: dict) -> FastPath | None:
         if self.fast is None and not self.fast_error:
@@ -305,10 +327,10 @@ class Compiled:
 
     def _read(self, status: str, solve_time: float, x: Any, value: Callable | None,
               duals: Any, coef: Coefficients | None, path: str,
-              fallback: str) -> RawSolution:
+              fallback: str, shifts: np.ndarray | None = None) -> RawSolution:
         def raw(objective: float, values: dict | None, message: str) -> RawSolution:
             return RawSolution(status, solve_time, objective, values, message, duals,
-                               coef, path, fallback)
+                               coef, path, fallback, shifts)
 
         if x is None:
             return raw(float("nan"), None, f"the solver returned no point (status {status})")

@@ -18,6 +18,7 @@ from typing import Any
 from ... import designs
 from ..._validation import integer
 from ...checks import check_decrease
+from ...results import INFEASIBLE, NO_MARGIN
 from ...search import largest_phi
 from .. import examples
 from .config import COLUMNS, StudyConfig
@@ -145,7 +146,9 @@ def model_rows(config: StudyConfig, seed: int, r: int, n: int,
             verdict = "feasible" if res.certified else "undecided"
             margin = res.design.margin
         else:
-            verdict = "undecided" if res.n_undecided else "infeasible"
+            # ruled out at the bracket's lower end: exactly, or with no margin
+            verdict = ("undecided" if res.n_undecided else
+                       NO_MARGIN if res.kind_hi == "bounded" else INFEASIBLE)
             margin = None
         rows.append(_row(seed, r, n, m, spreads, method=method, kind="phi_max",
                          alpha=config.search_alpha,

@@ -10,8 +10,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..._validation import integer, positive_scalar
+from ...results import RULED_OUT
 from .config import VERDICTS, StudyConfig
 from .table import model_key, row_key
+
+#: the verdicts that rule a design out, as a set
+RULED = frozenset(RULED_OUT)
 
 __all__ = [
     "Z95",
@@ -194,7 +198,7 @@ def strict_gains(rows: Sequence[dict], with_l: str = "global",
     for (key, method, alpha, phi), row in grid.items():
         other = grid.get((key, without_l, alpha, phi))
         if (method == with_l and other is not None and row["verdict"] == "feasible"
-                and other["verdict"] == "infeasible"):
+                and other["verdict"] in RULED_OUT):
             points[key] += 1
     out = []
     for key in sorted({k for k, method in search if method == with_l}):
@@ -297,7 +301,7 @@ def claim_rules(rows: Sequence[dict], *, threshold: float = 0.05) -> dict:
             "threshold": threshold, "informative": len(informative),
             "informative_gain": sum(g["gain"] for g in informative),
             "quadratic": len(quad_ok), "quadratic_only": quad_only,
-            "quadratic_only_infeasible": sum(l_grid[k] == {"infeasible"}
+            "quadratic_only_infeasible": sum(bool(l_grid[k]) and l_grid[k] <= RULED
                                              for k in quad_only),
             "quadratic_only_interval": wilson_interval(len(quad_only), len(quad_ok))
             if quad_ok else None,
@@ -392,12 +396,12 @@ def summarize(rows: Sequence[dict], config: StudyConfig) -> dict:
             n_points += 1
             v = {k: (grid.get((key, k, a, p)) or grid.get((key, k, None, None)) or {}
                      ).get("verdict") for k in others}
-            if g["verdict"] == "feasible" and all(x == "infeasible" for x in v.values()):
+            if g["verdict"] == "feasible" and all(x in RULED_OUT for x in v.values()):
                 only_l[f"{a:g},{p:g}"] += 1
                 models_only_l.add(key)
-            if g["verdict"] == "feasible" and v.get("global-noL") == "infeasible":
+            if g["verdict"] == "feasible" and v.get("global-noL") in RULED_OUT:
                 l_over_nol[f"{a:g},{p:g}"] += 1
-            if g["verdict"] == "infeasible":
+            if g["verdict"] in RULED_OUT:
                 for k, x in v.items():
                     against[k] += int(x == "feasible")
 

@@ -92,7 +92,10 @@ def write_rows(path: str | os.PathLike, rows: Iterable[dict], *,
 def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
     r"""The rows of a study table, typed as :data:`~tsfuzzy.paper.study.config.COLUMNS` (empty numbers as nan).
 
-    A last line without its newline (a write cut short) is dropped.
+    A last line without its newline (a write cut short) is dropped. A row recorded
+    before the verdict ``"no_margin"`` existed (``verdict`` ``"infeasible"`` with
+    ``certificate`` ``"bounded"``) reads as ``"no_margin"``: the same proof (no point
+    with the acceptance margin), in the word it has now.
 
     Parameters
     ----------
@@ -147,6 +150,8 @@ def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
         try:
             row = dict(missing)
             row.update({k: _parse(t, v) for (k, t), v in zip(types, values)})
+            if row["verdict"] == "infeasible" and row["certificate"] == "bounded":
+                row["verdict"] = "no_margin"  # the bounded certificate's word
             rows.append({k: row[k] for k in COLUMNS})
         except ValueError as err:
             raise ValueError(f"{path.name}, line {i}: {err}") from None
