@@ -1,0 +1,164 @@
+"""What every verdict rests on: the four outcomes over random problems, and no false
+verdict under exact scalings (issue 39).
+
+Three measurements:
+
+* **Outcomes.** 240 random TS problems per fuzzy method: 20 models (r, n in {2, 3},
+  m = 1, five draws per size, alternately independent rules and rules near a common
+  pair), each at alpha in {0.01, 0.04, 0.1, 0.5} and phi in {0.3, 1, 3}; Theorem 2 with
+  and without L and the null-sum condition, and the quadratic PDC once per model. The
+  count of each verdict (feasible, infeasible, no_margin, undecided); target: undecided
+  at most 3 %. Also how many designs the second solve at tightened tolerances decided.
+* **Planted systems under scalings.** Homogeneous systems with an exact integer witness
+  point (so never infeasible nor no_margin) and with an exact integer Farkas multiplier
+  (so never feasible), N from 3 to 30 coordinates, 2 to 4 blocks of sizes 2 to 6, each
+  certified as given, with all its data times 2^k for k from -40 to 40 (step 4), and with
+  each block times its own random 2^k: the false verdicts (target 0), the verdicts that
+  change with the scaling (target 0), and what stays undecided.
+* **A model in another time unit.** The quadratic PDC on random models with A and B
+  times 2^k (k from -40 to 40, step 5): the verdicts that change (target 0).
+
+Run:  .venv/bin/python benchmarks/verdicts.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+import tsfuzzy as tsf
+from tsfuzzy.results import DESIGN_VERDICTS, FEASIBLE, RULED_OUT
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))
+import scaling
+from test_scaling import certify, planted_feasible, planted_infeasible
+
+ALPHAS = (0.01, 0.04, 0.1, 0.5)
+PHIS = (0.3, 1.0, 3.0)
+FUZZY = ("nullsum", "global-noL", "global")
+REFINED = "decided by a second solve"
+
+
+def models(rng: np.random.Generator) -> list:
+    out = []
+    for r in (2, 3):
+        for n in (2, 3):
+            for k in range(5):
+                if k % 2:
+                    out.append(scaling.random_model(r, n, 1, rng))
+                else:
+                    out.append(tsf.TSModel(rng.normal(size=(r, n, n)),
+                                           rng.normal(size=(r, n, 1))))
+    return out
+
+
+def outcomes() -> dict:
+    rng = np.random.default_rng(20261224)
+    counts = {m: Counter() for m in ("quadratic", *FUZZY)}
+    refined = Counter()
+    t0 = time.perf_counter()
+    for model in models(rng):
+        d = tsf.design_quadratic(model)
+        counts["quadratic"][d.verdict] += 1
+        refined["quadratic"] += REFINED in d.message
+        for alpha in ALPHAS:
+            for phi in PHIS:
+                for m in FUZZY:
+                    d = tsf.designs.design_method(m, model, alpha=alpha, phi=phi)
+                    counts[m][d.verdict] += 1
+                    refined[m] += REFINED in d.message
+    total = sum((c for c in counts.values()), Counter())
+    n = sum(total.values())
+    return {"problems": {m: sum(c.values()) for m, c in counts.items()},
+            "counts": {m: {v: c[v] for v in DESIGN_VERDICTS} for m, c in counts.items()},
+            "total": {v: total[v] for v in DESIGN_VERDICTS},
+            "undecided_share": total["undecided"] / n,
+            "decided_by_second_solve": dict(refined),
+            "wall_s": time.perf_counter() - t0}
+
+
+def planted(systems: int = 24) -> dict:
+    rng = np.random.default_rng(39)
+    false, changed = 0, 0
+    tally = {"feasible_planted": Counter(), "infeasible_planted": Counter()}
+    runs = 0
+    t0 = time.perf_counter()
+    for _ in range(systems):
+        nblocks, s = int(rng.integers(2, 5)), int(rng.integers(2, 7))
+        N = int(rng.integers(3, 31))
+        good = planted_feasible(rng, nblocks, s, N)
+        bad = planted_infeasible(rng, nblocks, s, N)
+        scalings = [[k] * nblocks for k in range(-40, 41, 4)]
+        scalings += [[int(e) for e in rng.integers(-40, 41, size=nblocks)] for _ in range(3)]
+        for name, blocks, wrong in (("feasible_planted", good, set(RULED_OUT)),
+                                    ("infeasible_planted", bad, {FEASIBLE})):
+            seen = set()
+            for sc in scalings:
+                v = certify(blocks, sc).verdict
+                runs += 1
+                tally[name][v] += 1
+                false += v in wrong
+                seen.add(v)
+            changed += len(seen) > 1
+    return {"systems": systems, "certified": runs, "false_verdicts": false,
+            "systems_whose_verdict_changed": changed,
+            "tally": {k: {v: c[v] for v in DESIGN_VERDICTS} for k, c in tally.items()},
+            "wall_s": time.perf_counter() - t0}
+
+
+def time_unit(n_models: int = 12) -> dict:
+    rng = np.random.default_rng(7)
+    changed = 0
+    verdicts = Counter()
+    for model in models(rng)[:n_models]:
+        seen = set()
+        for k in range(-40, 41, 5):
+            scaled = tsf.TSModel(np.ldexp(model.A, k), np.ldexp(model.B, k))
+            v = tsf.design_quadratic(scaled).verdict
+            seen.add(v)
+            verdicts[v] += 1
+        changed += len(seen) > 1
+    return {"models": n_models, "scalings": len(range(-40, 41, 5)),
+            "models_whose_verdict_changed": changed,
+            "verdicts": {v: verdicts[v] for v in DESIGN_VERDICTS}}
+
+
+def run() -> dict:
+    return {"outcomes": outcomes(), "planted": planted(), "time_unit": time_unit()}
+
+
+def report(res: dict) -> None:
+    o = res["outcomes"]
+    print(f"outcomes over random problems ({o['wall_s']:.0f} s):")
+    for m, c in o["counts"].items():
+        print(f"  {m:>10} ({o['problems'][m]} problems): {c}")
+    print(f"  all: {o['total']}; undecided {100 * o['undecided_share']:.1f} % (target <= 3 %)")
+    print(f"  decided by the second solve at tightened tolerances: "
+          f"{o['decided_by_second_solve']}")
+    p = res["planted"]
+    print(f"planted systems: {p['systems']} of each kind, {p['certified']} certifications "
+          f"({p['wall_s']:.0f} s): false verdicts {p['false_verdicts']} (target 0), systems "
+          f"whose verdict changed with the scaling {p['systems_whose_verdict_changed']} "
+          f"(target 0)")
+    for k, c in p["tally"].items():
+        print(f"  {k}: {c}")
+    t = res["time_unit"]
+    print(f"quadratic PDC with A, B times 2^k ({t['models']} models x {t['scalings']} "
+          f"scalings): models whose verdict changed {t['models_whose_verdict_changed']} "
+          f"(target 0); verdicts {t['verdicts']}")
+
+
+def main() -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
+    report(run())
+
+
+if __name__ == "__main__":
+    main()
