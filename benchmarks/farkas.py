@@ -3,8 +3,8 @@
 Three measurements:
 
 * **The paper's grid.** The 21 x 21 grid of chapter 4 (a in [0, 10], b in [1, 2],
-  alpha = 0.04, |hdot| <= 1) with the four methods: the verdicts (feasible, certified
-  infeasible, undecided), the undecided points farther than 0.01 in b from the certified
+  alpha = 0.04, |hdot| <= 1) with the four methods: the verdicts (feasible, infeasible,
+  no_margin, undecided), the undecided points farther than 0.01 in b from the certified
   frontier (bisection to 1e-3 at the grid's a), and the cost of certifying: the time
   spent in the Farkas check (coefficients, projection, Cholesky proofs) against the
   grid's wall time and against Clarabel's own time. The grid is run once without the
@@ -106,7 +106,7 @@ def paper_grid() -> dict:
 
 def random_problems(per_size: int = 6) -> dict:
     rng = np.random.default_rng(20261217)
-    out = {m: {"feasible": 0, "infeasible": 0, "undecided": 0} for m in METHODS}
+    out = {m: dict.fromkeys(tsf.results.DESIGN_VERDICTS, 0) for m in METHODS}
     kinds = {m: {"exact": 0, "bounded": 0} for m in METHODS}
     for r in (2, 3, 4):
         for n in (2, 3, 4):
@@ -119,7 +119,7 @@ def random_problems(per_size: int = 6) -> dict:
                 for m in METHODS:
                     d = tsf.designs.design_method(m, model, alpha=0.1, phi=1.0)
                     out[m][d.verdict] += 1
-                    if d.verdict == "infeasible":
+                    if d.verdict in tsf.results.RULED_OUT:
                         kinds[m][d.infeasibility.kind] += 1
     return {"models": 9 * per_size, "sizes": "r, n in {2, 3, 4}, m = 1", "verdicts": out,
             "kinds": kinds}
@@ -141,7 +141,7 @@ def large_infeasible(seed: int = 0, tries: int = 5) -> dict:
                   "reduced": bool(d.infeasibility.reduced) if d.infeasibility else None}
         if first is None:
             first = record  # the first design builds the problem
-        if d.verdict == "infeasible":
+        if d.verdict in tsf.results.RULED_OUT:
             record["first_design_wall_s"] = first["wall_s"]
             return record
     return {**record, "note": f"no infeasible model in {tries} draws"}

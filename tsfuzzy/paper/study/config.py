@@ -18,11 +18,12 @@ FLF_METHODS: tuple[str, ...] = ("nullsum", "global-noL", "global")
 #: (one design at ``alpha``, ``phi``; both empty for the quadratic PDC, which has
 #: neither) or ``"phi_max"`` (the search of the largest certified ``phi`` at ``alpha``:
 #: ``phi`` is that bound, empty when the lower end of the bracket is not certified
-#: feasible, and ``phi_hi`` the smallest certified infeasible bound above it). ``margin``
-#: is the largest eigenvalue of the blocks at the returned point (negative when
-#: feasible), ``farkas_min_eig`` the certificate's smallest eigenvalue (positive when it
-#: proves infeasibility; empty without one), ``certificate`` the kind of a certified
-#: infeasibility (``"exact"`` or ``"bounded"``, :class:`tsfuzzy.results.FarkasCertificate`;
+#: feasible, and ``phi_hi`` the smallest bound above it ruled out by a certificate).
+#: ``margin`` is the largest eigenvalue of the blocks at the returned point (negative
+#: when feasible), ``farkas_min_eig`` the certificate's smallest eigenvalue (positive
+#: when it proves infeasibility; empty without one), ``certificate`` the kind of the
+#: certificate that rules the design out (``"exact"``: verdict ``"infeasible"``;
+#: ``"bounded"``: verdict ``"no_margin"``; :class:`tsfuzzy.results.FarkasCertificate`;
 #: empty otherwise), ``farkas_eps`` a bounded certificate's proven bound.
 #: ``closed_loop`` is ``"ok"`` or ``"failed"``
 #: for feasible designs (:func:`tsfuzzy.check_decrease`), empty otherwise.

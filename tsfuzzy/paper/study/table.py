@@ -102,9 +102,9 @@ def read_rows(path: str | os.PathLike, *, earlier: bool = False) -> list[dict]:
     path : path-like
     earlier : bool, optional
         Also read a table of an earlier schema, whose columns are some of
-        :data:`~tsfuzzy.paper.study.config.COLUMNS` in the same order (such as ``random_models_before_issue28``,
-        written before ``certificate`` and ``farkas_eps`` existed); the missing columns
-        are nan (numbers) or None (strings).
+        :data:`~tsfuzzy.paper.study.config.COLUMNS` in the same order (such as the
+        tables written before ``certificate`` and ``farkas_eps`` existed); the missing
+        columns are nan (numbers) or None (strings).
 
     Returns
     -------
