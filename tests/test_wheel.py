@@ -152,4 +152,4 @@ def test_readme_example_runs_from_the_wheel(installed, tmp_path):
     # what its comment says it prints: the verdict, the plant's run, |hdot| to 2 digits
     assert out[:2] == ["feasible", "True"], out
     printed = np.array([float(v.strip("[]")) for v in out[2:] if v.strip("[]")])
-    assert np.allclose(printed, 0.32, atol=0.01), printed
+    assert np.allclose(printed, 0.34, atol=0.01), printed

@@ -525,6 +525,8 @@ class Primal(NamedTuple):
     #: the largest eigenvalue over the strict families of the normalised blocks (what
     #: the acceptance rule compares; ``margin`` is that of the blocks as given)
     relative_margin: float = float("nan")
+    #: every normalised block's largest eigenvalue, by label (the rule's numbers)
+    relative_block_margins: dict | None = None
 
 
 def primal(method: _methods.Method, values: dict, data: dict, r: int, n: int, m: int, *,
@@ -552,7 +554,7 @@ def primal(method: _methods.Method, values: dict, data: dict, r: int, n: int, m:
         gains = None
         ok, message = False, ("the returned slack matrix is singular: no gains can be "
                               "recovered")
-    return Primal(blocks, families, ok, margin, message, gains, relative)
+    return Primal(blocks, families, ok, margin, message, gains, relative, found.blocks)
 
 
 # -- the Farkas certificate -------------------------------------------------------------

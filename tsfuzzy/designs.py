@@ -206,7 +206,8 @@ def _design(method: _methods.Method, model: TSModel, data: dict, *, specs: Any,
                   message=out.message, alpha=alpha, vertices=vertices, model=model,
                   verdict=out.verdict, infeasibility=out.infeasibility,
                   options=out.options, path=out.path, fallback=out.fallback,
-                  specs=specs, relative_margin=out.relative_margin)
+                  specs=specs, relative_margin=out.relative_margin,
+                  relative_block_margins=out.relative_block_margins)
     warn_if_extreme_gains(design, stacklevel=4)
     return design
 

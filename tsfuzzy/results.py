@@ -234,6 +234,9 @@ class Design:
     margin : float
         Largest eigenvalue over every LMI block (the condition asks for all < 0), or
         ``nan`` when there are no numbers to evaluate.
+    relative_block_margins : dict
+        Every block's largest eigenvalue once normalised (the numbers the acceptance
+        rule compares), by label as ``block_margins``.
     relative_margin : float
         The same for the blocks normalised by powers of two (the solver's problem,
         ``tsfuzzy._solve.normalise``; nan where the blocks were not normalised, as in
@@ -331,6 +334,7 @@ class Design:
     fallback: str = ""
     specs: Any = field(default=None, repr=False)
     relative_margin: float = float("nan")
+    relative_block_margins: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         if self.verdict != FEASIBLE:  # no gains from a design that is not feasible

@@ -201,6 +201,8 @@ class Outcome:
     block_margins: dict = field(default_factory=dict)
     #: the largest eigenvalue of the normalised strict blocks (what the rule compares)
     relative_margin: float = float("nan")
+    #: every normalised block's largest eigenvalue, by label
+    relative_block_margins: dict = field(default_factory=dict)
     family_margins: dict = field(default_factory=dict)
     K: np.ndarray | None = None
     L: np.ndarray | None = None
@@ -299,6 +301,7 @@ def _outcome(form: Formulation, raw: RawSolution, options: SolveOptions, *,
         out.block_margins, out.family_margins = found.block_margins, found.family_margins
         out.margin, out.message = found.margin, found.message
         out.relative_margin = found.relative_margin
+        out.relative_block_margins = found.relative_block_margins or {}
         if found.gains is not None:
             out.K, out.L, out.P = found.gains
         else:
@@ -475,7 +478,7 @@ def _coefficient_run(coef: Coefficients, options: SolveOptions, rho: float | Non
     out.values = {"x": x[:coef.nx]}
     homogeneous = not coef.habs0.any()  # then margins are compared at |x| <= 1
     scale = max(1.0, float(np.abs(x[:coef.nx]).max(initial=0.0))) if homogeneous else 1.0
-    ok, out.relative_margin, out.message, _ = accept_coefficients(
+    ok, out.relative_margin, out.message, out.relative_block_margins = accept_coefficients(
         coef, coef.top_eigenvalues(x[:coef.nx]), margin_tol=margin_tol, tol=tol,
         status=status, scale=scale)
     # the margins reported are those of the blocks as given (the rule compared the
