@@ -169,24 +169,12 @@ def test_the_speedup_slice_is_whole_and_consistent():
     """The slice of ``run_study.py --slice-only`` (its own section), or, where the whole
     study ran its slice first, the slice figures of the study's timing."""
     rec = _load("random")[0]
-    if "speedup" not in rec:
-        fast, cfg = rec["timing"], study.StudyConfig(**rec["config"])
-        assert re.fullmatch(r"[0-9a-f]{40}", rec["run"]["commit"])
-        assert rec["run"]["checkout"] == "clean clone of the commit"
-        assert fast["slice_models_per_size"] >= 18
-        assert fast["slice_models"] == fast["slice_models_per_size"] * len(cfg.sizes)
-        assert set(fast["slice_models_run"].values()) == {fast["slice_models"]}
-        assert fast["slice_speedup"] == pytest.approx(
-            fast["slice_serial_s"] / fast["slice_cluster_s"])
-        assert fast["slice_verdicts_compared"] == fast["slice_models"] * cfg.rows_per_model
-        assert len(fast["slice_verdicts_differ"]) <= 0.02 * fast["slice_verdicts_compared"]
-        for load in fast["slice_load_average"].values():
-            assert load["samples"] >= 1 and len(load["at_start"]) == 3
-        return
-    fast = rec["speedup"]
-    assert re.fullmatch(r"[0-9a-f]{40}", fast["commit"])
-    assert fast["run"]["checkout"] == "clean clone of the commit"
-    cfg = study.StudyConfig(**fast["config"])
+    own = "speedup" in rec
+    fast = rec["speedup"] if own else rec["timing"]
+    run, config = (fast["run"], fast["config"]) if own else (rec["run"], rec["config"])
+    assert re.fullmatch(r"[0-9a-f]{40}", fast["commit"] if own else run["commit"])
+    assert run["checkout"] == "clean clone of the commit"
+    cfg = study.StudyConfig(**config)
     assert fast["slice_models_per_size"] >= 18
     assert fast["slice_models"] == fast["slice_models_per_size"] * len(cfg.sizes)
     assert set(fast["slice_models_run"].values()) == {fast["slice_models"]}
@@ -194,13 +182,14 @@ def test_the_speedup_slice_is_whole_and_consistent():
         fast["slice_serial_s"] / fast["slice_cluster_s"])
     assert fast["slice_verdicts_compared"] == fast["slice_models"] * cfg.rows_per_model
     assert len(fast["slice_verdicts_differ"]) <= 0.02 * fast["slice_verdicts_compared"]
-    workers = fast["memory"]["cluster"]["workers"]
-    assert len(workers) == fast["workers"]
-    assert sum(w["models"] for w in workers) == fast["slice_models"]
-    for w in workers:
-        assert 0 < w["rss_mb_max"] <= w["rss_peak_mb"]
-    for load in fast["load_average"].values():
+    for load in fast["load_average" if own else "slice_load_average"].values():
         assert load["samples"] >= 1 and len(load["at_start"]) == 3
+    if own:  # the workers' memory is measured by --slice-only only
+        workers = fast["memory"]["cluster"]["workers"]
+        assert len(workers) == fast["workers"]
+        assert sum(w["models"] for w in workers) == fast["slice_models"]
+        for w in workers:
+            assert 0 < w["rss_mb_max"] <= w["rss_peak_mb"]
 
 
 
