@@ -28,7 +28,7 @@ from scipy import sparse
 from .cache import buffer_bytes
 from .clarabel import STOPPED_EARLY, run_clarabel
 from .cvxpy_path import CvxpyProblem
-from .normalise import normalise_rows, row_shifts
+from .normalise import RowLayout, normalise_rows
 
 
 def clarabel_settings(settings: dict) -> Any:
@@ -118,6 +118,7 @@ class FastPath:
         self.psd_ok = (not dims.soc and not dims.exp and not getattr(dims, "p3d", None)
                        and len(self.psd_sizes) == len(prob.block_constraints))
         self._A = None
+        self._layout: RowLayout | None = None
         self.leaves = prob.leaves + [prob.t]
         self.slices = [(pp.var_id_to_col[leaf.id], leaf.size) for leaf in self.leaves]
         # sanity check against cvxpy's own data at the current parameter values
@@ -172,7 +173,9 @@ class FastPath:
         shifts = None
         if self.psd_ok:  # each block normalised by powers of two (normalise)
             tcol = self.slices[-1][0]
-            shifts = row_shifts(A, b, self.psd_start, self.psd_sizes, tcol)
+            if self._layout is None:  # the pattern of A is fixed: its rows sorted once
+                self._layout = RowLayout(A, self.psd_start, self.psd_sizes, tcol)
+            shifts = self._layout.shifts(A.data, b)
             A, b = normalise_rows(A, b, self.psd_start, shifts, tcol)
         status, solve_time, x, z = run_clarabel(self.P, self.q, A, b, self.cones,
                                                 clarabel_settings(settings), early_stop)

@@ -35,6 +35,7 @@ is solved as given (no shifts).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,7 @@ from scipy import sparse
 from .._coefficients import shift_matrices, svec_index
 
 __all__ = [
+    "RowLayout",
     "block_diagonal_scales",
     "coefficient_shifts",
     "normalise_rows",
@@ -83,37 +85,49 @@ def svec_shifts(row_max: np.ndarray, row_min: np.ndarray, sizes: list[int]) -> n
         Entry ``(i, j)`` of each block is divided by ``2**sh``.
     """
     out = np.zeros(row_max.size, dtype=int)
-    at = 0
-    for s in sizes:
-        d = s * (s + 1) // 2
-        big, small = row_max[at:at + d], row_min[at:at + d]
-        out[at:at + d] = _block_shifts(big, small, s)
-        at += d
+    for s, rows in _size_groups(tuple(sizes)):  # every block of one size at once
+        out[rows] = _block_shifts(row_max[rows], row_min[rows], s)
     return out
 
 
+@functools.lru_cache(maxsize=256)
+def _size_groups(sizes: tuple[int, ...]) -> tuple[tuple[int, np.ndarray], ...]:
+    """Per block size ``s``, the ``(k, s (s + 1) / 2)`` row indices of its ``k`` blocks."""
+    d = np.array([s * (s + 1) // 2 for s in sizes], dtype=int)
+    offsets = np.concatenate([[0], np.cumsum(d)])
+    out = []
+    for s in sorted(set(sizes)):
+        idx = np.flatnonzero(np.array(sizes) == s)
+        rows = offsets[idx][:, None] + np.arange(s * (s + 1) // 2)
+        rows.setflags(write=False)
+        out.append((s, rows))
+    return tuple(out)
+
+
 def _block_shifts(big: np.ndarray, small: np.ndarray, s: int) -> np.ndarray:
-    top = float(big.max(initial=0.0))
-    if not top > 0:
-        return np.zeros(big.size, dtype=int)
+    """The shifts of ``k`` blocks of size ``s`` at once: ``big``, ``small`` of shape
+    ``(k, s (s + 1) / 2)`` (module notes; the steps of the single block, row-wise)."""
+    top = big.max(axis=1)
     nz = np.isfinite(small) & (small > 0)
-    e_small = int(_frexp_exp(small[nz]).min()) if nz.any() else 0
-    e1 = min(int(_frexp_exp(np.array(top))), e_small - _MIN_EXP)
+    e_small_all = np.where(nz, _frexp_exp(np.where(nz, small, 1.0)), np.iinfo(np.int32).max)
+    e_small = np.where(nz.any(axis=1), e_small_all.min(axis=1), 0)
+    e1 = _frexp_exp(np.where(top > 0, top, 1.0))
+    e1 = np.where(nz.any(axis=1), np.minimum(e1, e_small - _MIN_EXP), e1)
     ii, jj = _svec_rc(s)
-    rel = np.ldexp(big, -e1)  # step 1 (exact: no entry leaves the normal range)
-    rowmax = np.zeros(s)
-    np.maximum.at(rowmax, ii, rel)
-    np.maximum.at(rowmax, jj, rel)
-    a = np.where(rowmax > 0, np.floor_divide(_frexp_exp(np.where(rowmax > 0, rowmax, 1.0)),
-                                             2), 0).astype(int)
-    sh = e1 + a[ii] + a[jj]
+    rel = np.ldexp(big, -e1[:, None])  # step 1 (exact: no entry leaves the normal range)
+    rowmax = np.zeros((big.shape[0], s))
+    for i in range(s):  # the largest entry of each matrix row (row i: entries i, j)
+        rowmax[:, i] = rel[:, (ii == i) | (jj == i)].max(axis=1)
+    a = np.where(rowmax > 0,
+                 np.floor_divide(_frexp_exp(np.where(rowmax > 0, rowmax, 1.0)), 2), 0)
+    sh = e1[:, None] + a[:, ii] + a[:, jj]
     after = np.ldexp(big, -sh)
-    e2 = int(_frexp_exp(np.array(after.max())))
-    sh = sh + e2
+    e2 = _frexp_exp(np.where(top > 0, after.max(axis=1), 1.0))
+    sh = sh + e2[:, None]
     # keep every nonzero coefficient normal, or fall back to step 1 alone
-    if nz.any() and int((_frexp_exp(small[nz]) - sh[nz]).min()) < _MIN_EXP:
-        return np.full(big.size, e1, dtype=int)
-    return sh
+    low = np.where(nz, e_small_all - sh, np.iinfo(np.int32).max).min(axis=1) < _MIN_EXP
+    sh = np.where(low[:, None], e1[:, None], sh)
+    return np.where((top > 0)[:, None], sh, 0).astype(int)
 
 
 def _abs_extremes(M: Any, b: np.ndarray, skip_col: int | None
@@ -134,6 +148,44 @@ def _abs_extremes(M: Any, b: np.ndarray, skip_col: int | None
     np.minimum.at(small, row_of, absd)
     bb = np.abs(np.asarray(b, dtype=float))
     return np.maximum(big, bb), np.minimum(small, np.where(bb > 0, bb, np.inf))
+
+
+class RowLayout:
+    """The rows of a fixed sparsity pattern of Clarabel's ``A`` (CSC), for
+    :func:`row_shifts` at every solve of one compiled problem: the entries of the
+    blocks' rows (but column ``skip_col``) sorted by row once, so that each solve's
+    extremes are two ``reduceat`` calls."""
+
+    def __init__(self, A: Any, start: int, sizes: list[int], skip_col: int | None) -> None:
+        A = sparse.csc_matrix(A)
+        self.start, self.sizes = start, list(sizes)
+        self.total = sum(s * (s + 1) // 2 for s in sizes)
+        rows = A.indices.astype(int)
+        keep = (rows >= start) & (rows < start + self.total)
+        if skip_col is not None:
+            keep[A.indptr[skip_col]:A.indptr[skip_col + 1]] = False
+        pos = np.flatnonzero(keep)
+        order = np.argsort(rows[pos], kind="stable")
+        self.perm = pos[order]
+        r = rows[self.perm] - start
+        self.present, self.starts = np.unique(r, return_index=True)
+        self.nnz = A.nnz
+
+    def shifts(self, data: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The shifts at the nonzero values ``data`` (in the pattern's order) and ``b``."""
+        if data.size != self.nnz:
+            raise ValueError("the data do not have the layout's pattern")
+        big = np.zeros(self.total)
+        small = np.full(self.total, np.inf)
+        if self.perm.size:
+            vals = np.abs(data[self.perm])
+            big[self.present] = np.maximum.reduceat(vals, self.starts)
+            small[self.present] = np.minimum.reduceat(np.where(vals > 0, vals, np.inf),
+                                                      self.starts)
+        bb = np.abs(np.asarray(b[self.start:self.start + self.total], dtype=float))
+        big = np.maximum(big, bb)
+        small = np.minimum(small, np.where(bb > 0, bb, np.inf))
+        return svec_shifts(big, small, self.sizes)
 
 
 def row_shifts(A: Any, b: np.ndarray, start: int, sizes: list[int],
