@@ -375,10 +375,7 @@ def family_margins(method: _methods.Method, values: dict, data: dict, r: int, n:
             return _by_label(coef.labels, mu), {fam: float(mu.max())}
         given = None
         if coef.shifts.any():  # the blocks as given, for the report
-            raw = np.empty(len(coef.sizes))
-            for (idx, _), S in zip(coef.groups.values(),
-                                   coef.scaled(-coef.shifts).blocks_at(x), strict=True):
-                raw[idx] = float_eigenvalues(S)[:, -1]
+            raw = coef.given_top_eigenvalues(x)
             given = (_by_label(coef.labels, raw), {fam: float(raw.max())})
         return Margins(_by_label(coef.labels, top), {fam: float(top.max())},
                        prove_coefficients, given)

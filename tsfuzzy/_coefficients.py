@@ -895,6 +895,16 @@ class Coefficients:
             top[idx], mu[idx] = lam, bound
         return top, mu
 
+    def given_top_eigenvalues(self, x: np.ndarray) -> np.ndarray:
+        """The float largest eigenvalue of every block *as given* at the decision vector
+        ``x``, before the normalisation (:meth:`scaled` undone exactly), shape
+        ``(nblocks,)``: what a design reports, not what the acceptance rule compares."""
+        given = self.scaled(-self.shifts) if self.shifts.any() else self
+        top = np.empty(len(self.sizes))
+        for (idx, _), S in zip(given.groups.values(), given.blocks_at(x), strict=True):
+            top[idx] = float_eigenvalues(S)[:, -1]
+        return top
+
     def blocks_at(self, x: np.ndarray) -> list[np.ndarray]:
         """The symmetric part of every block at the decision vector ``x``, re-evaluated
         with numpy from the coefficients (``H x + h0``: the entries, no float of sqrt 2),

@@ -612,7 +612,7 @@ def design_method(method: str, model: TSModel, *, alpha: float | None = None,
     return design_global(model, alpha=alpha, phi=phi, derivative_gain=spec.derivative_gain, **kw)
 
 
-# -- the quadratic PDC posed for its proven region of attraction ------------------------
+# -- the quadratic PDC posed for its region of attraction (tsfuzzy.attraction) ---------
 
 def _region_box(model: TSModel, xbar: Any) -> np.ndarray:
     """``xbar`` checked against the model's region, or the largest centred box in it."""

@@ -11,8 +11,10 @@ the method names and labels from here; nothing else spells them.
 The conditions of the stabilization regions (:data:`REGION_METHODS`, from the most to the
 least conservative) are ``"quadratic"``, ``"nullsum"``, ``"global-noL"`` and ``"global"``;
 the local designs of Theorem 3 are ``"local"`` and ``"local-noL"``. ``"quadratic-region"``
-is the quadratic PDC posed to maximise its proven region of attraction on a plant's box
-(the textbook's largest invariant ellipsoid inside the region, in the log det form).
+is the quadratic PDC posed to maximise the region of attraction its level set gives on a
+plant's box (the textbook's largest invariant ellipsoid inside the region, in the log det
+form); that region is proven on the plant only where the model's premise bounds are
+(:func:`tsfuzzy.attraction.region_of_attraction` lists what each rests on).
 """
 
 from __future__ import annotations

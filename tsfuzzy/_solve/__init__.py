@@ -483,10 +483,7 @@ def _coefficient_run(coef: Coefficients, options: SolveOptions, rho: float | Non
         status=status, scale=scale)
     # the margins reported are those of the blocks as given (the rule compared the
     # normalised ones)
-    given = coef.scaled(-coef.shifts)
-    top = np.empty(len(given.sizes))
-    for (idx, _), S in zip(given.groups.values(), given.blocks_at(x[:coef.nx]), strict=True):
-        top[idx] = np.linalg.eigvalsh(S)[:, -1]
+    top = coef.given_top_eigenvalues(x[:coef.nx])
     out.block_margins = {lab: float(v) for lab, v in zip(coef.labels, top, strict=True)}
     strict = np.asarray(coef.strict, dtype=bool)
     out.margin = float(np.max(top[strict] if strict.any() else top))

@@ -48,7 +48,6 @@ __all__ = [
     "block_diagonal_scales",
     "coefficient_shifts",
     "normalise_rows",
-    "row_shifts",
     "svec_shifts",
     "to_normalised",
 ]
@@ -152,7 +151,7 @@ def _abs_extremes(M: Any, b: np.ndarray, skip_col: int | None
 
 class RowLayout:
     """The rows of a fixed sparsity pattern of Clarabel's ``A`` (CSC), for
-    :func:`row_shifts` at every solve of one compiled problem: the entries of the
+    :meth:`RowLayout.shifts` at every solve of one compiled problem: the entries of the
     blocks' rows (but column ``skip_col``) sorted by row once, so that each solve's
     extremes are two ``reduceat`` calls."""
 
@@ -188,20 +187,9 @@ class RowLayout:
         return svec_shifts(big, small, self.sizes)
 
 
-def row_shifts(A: Any, b: np.ndarray, start: int, sizes: list[int],
-               skip_col: int | None) -> np.ndarray:
-    """The shifts of the ``svec`` rows of Clarabel's data ``A x + s = b`` whose PSD
-    cones (of ``sizes``) start at row ``start``; ``skip_col`` is the column of ``t``
-    (not counted). One shift per row of the cones (:func:`svec_shifts`)."""
-    total = sum(s * (s + 1) // 2 for s in sizes)
-    rows = slice(start, start + total)
-    big, small = _abs_extremes(sparse.csr_matrix(A)[rows], np.asarray(b)[rows], skip_col)
-    return svec_shifts(big, small, sizes)
-
-
 def coefficient_shifts(coef: Any) -> np.ndarray:
     """The shifts of every row of ``coef`` (a ``Coefficients``), read from the rows
-    Clarabel is given (``coef.A``, ``coef.b0``: the svec, as :func:`row_shifts` reads the
+    Clarabel is given (``coef.A``, ``coef.b0``: the svec, as :class:`RowLayout` reads the
     fast path's data), so that every path normalises a block alike."""
     M = coef.A if sparse.issparse(coef.A) else sparse.csr_matrix(coef.A)
     big, small = _abs_extremes(M, coef.b0, None)
