@@ -5,10 +5,12 @@
 * The quadratic PDC posed for its region (``design_quadratic_region``, the method
   ``"quadratic-region"``) proves an ellipse at least as large (log det) as the plain
   design's largest level set inside the region.
-* Each hypothesis's status is what the evidence says: the sector models' bounds are
-  estimates or checked on a grid (so no region is proven today), the certified verdict
-  and the closed forms are proofs; Theorem 2 on a plant whose memberships depend on a
-  driven state gives no guarantee; with every hypothesis proven the region is proven.
+* Each hypothesis's status is what the evidence says: the book's plants are built from
+  their equations, so their premise bounds, ``zeta`` and the identity with the plant are
+  proven and so are their regions; a sector model built from callables rests on
+  sampled or grid-checked bounds and proves none; the certified verdict and the closed
+  forms are proofs; Theorem 2 on a plant whose memberships depend on a driven state
+  gives no guarantee; with every hypothesis proven the region is proven.
 * Evidence, not proof: trajectories of the true plant from 0.99 x the boundary of the
   proven level set stay in the region and converge.
 """
@@ -98,17 +100,42 @@ def test_the_hypotheses_say_what_the_evidence_is(case):
     sm = case["sector"]
     for roa in case["roa"].values():
         status = {h.name: h.status for h in roa.hypotheses}
-        assert status == {"certified": "proven", "exact model": "estimated",
+        assert status == {"certified": "proven", "exact model": "proven",
                           "inside region": "proven"}
-        # the pendulum's bounds are sampled estimates, the double well's given and
-        # checked on a grid: neither is a proof, so neither region is proven
-        assert roa.status == "not proven" and not roa.ok
-        assert roa.rests_on == ("exact model",)
-        assert "exact model" in roa.message
+        # the bounds and the identity come from the plant's equations: proofs
+        assert roa.status == "proven" and roa.ok and roa.rests_on == ()
         by = roa.hypothesis("exact model").by
-        assert all(how in by for how in sm.provenance)
-    expected = "estimate" if case["name"] == "pendulum" else "given, checked on"
-    assert all(how.startswith(expected) for how in sm.provenance)
+        assert all(how in by for how in sm.provenance) and sm.identity in by
+    assert all(how.startswith("proven: interval arithmetic") for how in sm.provenance)
+    assert sm.identity.startswith("proven: ")
+
+
+def _callable_double_well():
+    A = [[[0, 1], [1, -1]], [[0, 0], [-1, 0]], [[0, 0], [0, -1]]]
+    B = [[[0], [1]], [[0], [0]], [[0], [0]]]
+    return tsf.sector.sector_model(
+        A, B, [lambda x: x[0] ** 2, lambda x: x[1] ** 2],
+        [lambda x: np.array([2 * x[0], 0.0 * x[0]]),
+         lambda x: np.array([0.0 * x[1], 2 * x[1]])],
+        [[-1.5, -1.5], [1.5, 1.5]], bounds=[(0.0, 2.25), None])
+
+
+def test_a_sector_model_of_callables_proves_no_region():
+    """Bounds given and checked on a grid, or found by sampling, and an identity the
+    model cannot check: estimates, so the region is not proven."""
+    sm = _callable_double_well()
+    assert sm.provenance[0].startswith("given, checked on")
+    assert sm.provenance[1].startswith("estimate")
+    assert sm.identity == tsf.sector.IDENTITY_UNCHECKED
+    roa = attraction.region_of_attraction(tsf.design_quadratic(sm.model), sm)
+    assert roa.hypothesis("exact model").status == "estimated"
+    assert roa.status == "not proven" and roa.rests_on == ("exact model",)
+    assert "exact model" in roa.message and sm.identity in roa.hypothesis("exact model").by
+    # an unproven identity alone keeps the region unproven
+    eq_sm = examples.double_well().sector
+    unproven = dataclasses.replace(eq_sm, identity="not proven: stated by the test")
+    roa = attraction.region_of_attraction(tsf.design_quadratic(eq_sm.model), unproven)
+    assert roa.status == "not proven" and roa.rests_on == ("exact model",)
 
 
 def test_the_pendulum_share_of_the_plain_design_is_that_of_its_point(case):
@@ -160,14 +187,15 @@ def test_theorem3_omega1_and_its_hypotheses(theorem3):
     assert d.verdict == "feasible"
     status = {h.name: h.status for h in roa.hypotheses}
     assert status["certified"] == "proven"
-    assert status["zeta"] == "estimated" and status["exact model"] == "estimated"
+    assert status["zeta"] == "proven" and status["exact model"] == "proven"
     assert status["well posed"] == "proven"  # two rules... one input, sum mu > r - 1
     for name, family in (("inside box", "omega1"), ("hdot bound", "Q"),
                          ("loop factors", "X")):
         m = d.family_margins[family]
         assert status[name] == ("proven" if m <= 0 else "within tolerance"), (name, m)
-    assert roa.status == "not proven"
-    assert {"zeta", "exact model"} <= set(roa.rests_on)
+    tolerated = {name for name, st in status.items() if st != "proven"}
+    assert roa.status == ("proven" if not tolerated else "not proven")
+    assert set(roa.rests_on) == tolerated
     assert sm.zeta_provenance in roa.hypothesis("zeta").by
     assert roa.level == 1.0 and roa.ellipse is None
     assert roa.share_how.startswith("sampled") and roa.ball_how.startswith("sampled")

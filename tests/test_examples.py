@@ -118,15 +118,23 @@ def test_plant_terms_bounds_hold_on_their_range():
         np.testing.assert_allclose(df(s[1:-1]), fd, atol=1e-6, err_msg=kind)
 
 
-def test_pendulum_terms_at_one_state_are_those_of_the_batch():
-    """The pendulum's terms at one state (computed with ``math``, the path of every
-    simulation step) are the batch's (numpy on an array), small angles included."""
-    x1 = np.concatenate([np.linspace(-1.55, 1.55, 1001), np.linspace(-2e-4, 2e-4, 401),
-                         [0.0, 1e-4, -1e-4, np.nextafter(1e-4, 0.0)]])
-    batch = examples._pendulum_compute(x1)
-    for k, v in enumerate(x1):
-        one = examples._pendulum_terms(np.asarray(v))
-        for a, b in zip(one, batch, strict=True):
-            assert np.ndim(a) == 0
-            np.testing.assert_allclose(float(a), np.ravel(b)[k] if np.ndim(b) else b,
-                                       rtol=1e-15, atol=0)
+def test_pendulum_plant_from_its_equations_is_the_textbook_formula():
+    """The pendulum's plant, derived from its SymPy equations, is Tanaka and Wang's
+    formula at states and inputs (small angles, where sinc needs its series, included),
+    one state at a time and broadcast over many."""
+    ex = examples.inverted_pendulum()
+    c = examples.PENDULUM
+    aml = c["a"] * c["m"] * c["l"]
+    rng = np.random.default_rng(5)
+    X = np.column_stack([np.concatenate([rng.uniform(-1.5, 1.5, 40), [0.0, 1e-9, -1e-5]]),
+                         rng.uniform(-4, 4, 43)])
+    U = rng.uniform(-50, 50, (43, 1))
+    s, co = np.sin(X[:, 0]), np.cos(X[:, 0])
+    want = np.column_stack([X[:, 1], (c["g"] * s - aml * X[:, 1] ** 2 * s * co
+                                      - c["a"] * co * U[:, 0])
+                            / (4 * c["l"] / 3 - aml * co ** 2)])
+    np.testing.assert_allclose(ex.plant.field_many(X, U), want, rtol=1e-13, atol=1e-13)
+    for x, u, w in zip(X[::7], U[::7], want[::7], strict=True):
+        np.testing.assert_allclose(ex.plant.field(x, u), w, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(ex.sector.model.dynamics(x, u), w, rtol=1e-10,
+                                   atol=1e-10)

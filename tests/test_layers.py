@@ -27,8 +27,8 @@ PACKAGE = Path(tsfuzzy.__file__).resolve().parent
 #: The library's layers, bottom first. ``_solve`` stands for every module of the
 #: private package ``tsfuzzy._solve``.
 LAYERS: list[tuple[str, list[str]]] = [
-    ("model", ["_validation", "_boxes", "models", "polytope", "gradients"]),
-    ("plant", ["plants", "sector"]),
+    ("model", ["_validation", "_boxes", "models", "polytope", "gradients", "enclosures"]),
+    ("plant", ["plants", "sector", "equations"]),
     ("conditions and specs", ["lmis", "methods", "specs"]),
     ("solve and certify", ["_outcomes", "_coefficients", "_bilinear", "_certify", "_solve"]),
     ("designs", ["results", "designs", "local", "certificates"]),

@@ -7,8 +7,13 @@ model and plant
   models            Takagi-Sugeno models (eq-ts-model) and blending
   polytope          the exact polytope of membership derivatives (eq-exact-poly)
   gradients         checks of the membership gradients and of their hull ``zeta``
+  enclosures        proven ranges of a function on a box: interval arithmetic, branch and
+                    bound (needs the extra ``tsfuzzy[plants]``; not imported here)
   plants            the plant itself (xdot = f(x, u))
   sector            exact TS models of a plant by sector nonlinearity (Tanaka and Wang, ch. 2)
+  equations         the plant written once in SymPy: its functions, exact gradients, the
+                    identity with the model proven, a sector model with proven bounds
+                    (needs ``tsfuzzy[plants]``; not imported here)
 conditions and specs
   lmis              every LMI block family: Theorems 1-3 and the baselines
   methods           the registry of conditions: variables, blocks, recovery, labels

@@ -220,9 +220,9 @@ class RegionOfAttraction:
     >>> sm = examples.double_well().sector
     >>> roa = tsf.attraction.region_of_attraction(tsf.design_quadratic(sm.model), sm)
     >>> roa.status, roa.rests_on
-    ('not proven', ('exact model',))
+    ('proven', ())
     >>> [(h.name, h.status) for h in roa.hypotheses]
-    [('certified', 'proven'), ('exact model', 'estimated'), ('inside region', 'proven')]
+    [('certified', 'proven'), ('exact model', 'proven'), ('inside region', 'proven')]
     >>> round(roa.share, 2), round(roa.ball_radius, 2), round(roa.box_scale, 2)
     (0.33, 0.55, 0.27)
     """
@@ -368,8 +368,10 @@ def _exact_model(sector: SectorModel, box: np.ndarray | None = None) -> Hypothes
     where = "region" if box is None else "box |x| <= xbar"
     statement = (f"on the {where} the TS model is the plant: every premise z_j stays in its "
                  f"bounds [a_j, b_j], so the memberships are a convex blend and "
-                 f"sum_i h_i (A_i x + B_i u) = A(z(x)) x + B(z(x)) u (A(z), B(z) affine in z, "
-                 f"as sector_model requires)")
+                 f"sum_i h_i (A_i x + B_i u) = A(z(x)) x + B(z(x)) u (A(z), B(z) affine in z), "
+                 f"which is the plant's f(x, u) (the identity); the rule matrices are the "
+                 f"corners of the box of z rounded to double precision, a relative 1e-16 "
+                 f"that the strict margins are taken to cover")
     lo, hi = sector.region
     if box is not None:
         reach = np.minimum(-lo, hi)
@@ -382,7 +384,9 @@ def _exact_model(sector: SectorModel, box: np.ndarray | None = None) -> Hypothes
     words = [f"z{j + 1} in [{a:.6g}, {b:.6g}]: {how}"
              for j, ((a, b), how) in enumerate(zip(sector.bounds, sector.provenance,
                                                    strict=True))]
-    proven = all(how.startswith("proven") for how in sector.provenance)
+    words.append(f"the identity: {sector.identity}")
+    proven = (all(how.startswith(("proven", "given, proven")) for how in sector.provenance)
+              and sector.identity.startswith(("proven", "by construction")))
     return Hypothesis("exact model", statement, PROVEN if proven else ESTIMATED,
                       "; ".join(words))
 
@@ -581,26 +585,30 @@ def _apriori_hdot(design: Design, sector: SectorModel) -> Hypothesis:
     if hits.size:
         v, k = int(hits[0, 0]), int(np.flatnonzero(driven)[hits[0, 1]])
         return Hypothesis("hdot bound", statement, NOT_ESTABLISHED,
-                          f"the bound on hdot is assumed, not implied: h{v + 1} depends on x{k + 1} (its gradient is nonzero at "
-                          f"sample points of the box), whose derivative involves the input "
-                          f"(row {k + 1} of B(z) is nonzero), so nothing bounds hdot before "
-                          f"the gains are known")
+                          f"the bound on hdot is assumed, not implied: h{v + 1} depends on "
+                          f"x{k + 1} (its gradient's box in zeta is not zero there), whose "
+                          f"derivative involves the input (row {k + 1} of B(z) is nonzero), "
+                          f"so nothing bounds hdot before the gains are known")
     if design.vertices is None:
         return Hypothesis("hdot bound", statement, NOT_ESTABLISHED,
                           "the design states no set of derivatives")
     xbar = sector.xbar
     A = np.asarray(design.model.A)
-    xdot = np.max(np.abs(A) @ xbar, axis=0)  # max_k sum_j |A_k,ij| xbar_j, (n,)
-    bound = G @ np.where(driven, 0.0, xdot)
+    n = A.shape[-1]
+    grow = 1.0 + 4 * (n + 2) * _U  # the rounding of the sums and products below
+    xdot = np.max(np.abs(A) @ xbar, axis=0) * grow  # max_k sum_j |A_k,ij| xbar_j, (n,)
+    bound = (G @ np.where(driven, 0.0, xdot)) * grow
     vert = np.asarray(design.vertices)
     lower, upper = vert.min(axis=0), vert.max(axis=0)
-    words = (f"the memberships depend (on the sample of the sector model's zeta) only on "
+    words = (f"the memberships depend (by the sector model's zeta) only on "
              f"states whose derivatives do not involve the input, with |xdot_i| <= "
              f"max_k sum_j |A_k,ij| xbar_j on the box: |hdot_v| <= {np.round(bound, 4)}; the "
              f"gradient bounds: {sector.zeta_provenance}")
     if np.all(-bound >= lower) and np.all(bound <= upper):
-        return Hypothesis("hdot bound", statement, ESTIMATED,
-                          f"within the design's bounds [{lower}, {upper}]: {words}")
+        proven = sector.zeta_provenance.startswith("proven")
+        return Hypothesis("hdot bound", statement, PROVEN if proven else ESTIMATED,
+                          f"within the design's bounds [{lower}, {upper}]: {words} (the "
+                          f"sums rounded up by a relative 4 (n + 2) u)")
     return Hypothesis("hdot bound", statement, NOT_ESTABLISHED,
                       f"the a priori bound exceeds the design's bounds [{lower}, {upper}]: "
                       f"{words}")
@@ -752,17 +760,18 @@ def region_of_attraction(design: Design, sector: SectorModel, *,
 
     Examples
     --------
-    The pendulum's sector model: the quadratic PDC proves its largest level set inside
-    the region, but the model rests on sampled premise bounds:
+    The pendulum's sector model, built from its equations: the quadratic PDC proves its
+    largest level set inside the region, with the premise bounds and the identity with
+    the plant proven:
 
     >>> import tsfuzzy as tsf
     >>> from tsfuzzy.paper import examples
     >>> sm = examples.inverted_pendulum().sector
     >>> roa = tsf.attraction.region_of_attraction(tsf.design_quadratic(sm.model), sm)
-    >>> roa.status, roa.rests_on, round(roa.share, 3)
-    ('not proven', ('exact model',), 0.101)
-    >>> roa.hypothesis("exact model").by[:36]
-    'z1 in [9.43459, 17.3719]: estimate: '
+    >>> roa.status, roa.rests_on, round(roa.share, 2)
+    ('proven', (), 0.1)
+    >>> roa.hypothesis("exact model").by[:34]
+    'z1 in [9.51241, 17.2941]: proven: '
 
     Theorem 2 on the double well assumes its bound on ``hdot``: the memberships depend
     on ``x2``, which the input drives:

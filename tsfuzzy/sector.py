@@ -33,7 +33,8 @@ from ._validation import real_array
 from .gradients import check_gradient
 from .models import TSModel
 
-__all__ = ["DEFAULT_MARGIN", "SectorModel", "sector_model"]
+__all__ = ["DEFAULT_MARGIN", "IDENTITY_UNCHECKED", "SectorModel", "assemble_sector_model",
+           "sector_model"]
 
 #: Default relative margin by which sampled bounds are widened on each side (a share of
 #: the sampled range).
@@ -41,6 +42,12 @@ DEFAULT_MARGIN = 0.01
 
 #: Points of the default sample of the region (about; an odd count per axis).
 _SAMPLE_POINTS = 20000
+
+#: The identity record of a sector model built from callables.
+IDENTITY_UNCHECKED = ("not proven: the model was built from callables, so the plant's own "
+                      "equations f(x, u) are not known to it; A(z(x)) x + B(z(x)) u is the "
+                      "plant only as the user wrote A(z), B(z) and z(x) (build it from "
+                      "equations, tsfuzzy.equations, for a proof)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,6 +89,13 @@ class SectorModel:
         ``A(z) = A_0 + sum_j z_j A_j``.
     B_coefficients : (p + 1, n, m) ndarray
         ``B(z) = B_0 + sum_j z_j B_j``.
+    identity : str
+        How ``A(z(x)) x + B(z(x)) u`` is known to be the plant: ``"proven: ..."`` (a
+        symbolic proof, :mod:`tsfuzzy.equations`) or why it is not (callables: the
+        plant's equations are not known to this model).
+    equations : PlantEquations or None
+        The plant's equations the model was built from (:mod:`tsfuzzy.equations`), or
+        None (callables).
 
     Examples
     --------
@@ -118,6 +132,8 @@ class SectorModel:
     premise_gradients: tuple = field(repr=False)
     A_coefficients: np.ndarray = field(repr=False)
     B_coefficients: np.ndarray = field(repr=False)
+    identity: str = IDENTITY_UNCHECKED
+    equations: Any = field(default=None, repr=False)
 
     @property
     def p(self) -> int:
@@ -512,14 +528,21 @@ def sector_model(A_of_z: Callable[[np.ndarray], ArrayLike] | ArrayLike,
 
     Examples
     --------
-    The pendulum's exact sector model of :func:`tsfuzzy.paper.examples.inverted_pendulum`:
+    A pendulum ``x1dot = x2``, ``x2dot = -sin(x1) - x2 + u`` with ``z1 = sin(x1)/x1``,
+    written as callables: the bounds are found by sampling (an estimate), and nothing
+    checks that ``A(z(x)) x + B u`` is the plant (:mod:`tsfuzzy.equations` proves both):
 
     >>> import numpy as np
     >>> import tsfuzzy as tsf
-    >>> from tsfuzzy.paper import examples
-    >>> sm = examples.inverted_pendulum().sector
-    >>> sm.model.r, sm.provenance[1][:9]
-    (4, 'estimate:')
+    >>> sm = tsf.sector.sector_model(
+    ...     [[[0, 1], [0, -1]], [[0, 0], [-1, 0]]], [[0], [1]],
+    ...     [lambda x: np.sinc(np.asarray(x)[0] / np.pi)],
+    ...     [lambda x: np.array([-np.asarray(x)[0] / 3, 0.0 * np.asarray(x)[0]])
+    ...      if abs(float(np.asarray(x)[0])) < 1e-6 else
+    ...      np.array([(x[0] * np.cos(x[0]) - np.sin(x[0])) / x[0] ** 2, 0.0])],
+    ...     [[-1.0, -1.0], [1.0, 1.0]])
+    >>> sm.model.r, sm.provenance[0][:9], sm.identity[:11]
+    (2, 'estimate:', 'not proven:')
     >>> h = sm.model.memberships([0.3, -0.5])
     >>> bool(np.isclose(h.sum(), 1.0) and h.min() >= 0)
     True
@@ -588,9 +611,71 @@ def sector_model(A_of_z: Callable[[np.ndarray], ArrayLike] | ArrayLike,
     _check_premise_gradients(premises, gradients, _boxes.grid(lo + 2e-6 * width,
                                                         hi - 2e-6 * width, None), width)
 
-    # the rules at the corners of the box of z
+    corners = np.array(list(itertools.product((1, 0), repeat=p)), dtype=int)
+    xbar, zeta, zeta_words = _theorem3_rows(lo, hi, premises, gradients, bnds, corners,
+                                            resolution, zeta_margin)
+    return assemble_sector_model(A_arr, B_arr, premises, gradients, np.stack([lo, hi]),
+                                 bnds, tuple(provenance), xbar, zeta, zeta_words)
+
+
+def assemble_sector_model(A_coefficients: np.ndarray, B_coefficients: np.ndarray,
+                          premises: Sequence[Callable], gradients: Sequence[Callable],
+                          region: np.ndarray, bounds: np.ndarray,
+                          provenance: Sequence[str], xbar: np.ndarray | None,
+                          zeta: list | None, zeta_provenance: str, *,
+                          identity: str = IDENTITY_UNCHECKED,
+                          equations: Any = None) -> SectorModel:
+    """The sector model from bounds and rows ``zeta`` established elsewhere.
+
+    The last step of :func:`sector_model` and of
+    :meth:`tsfuzzy.equations.PlantEquations.sector_model`: the ``2^p`` rules at the
+    corners of the box of ``z``, the product memberships and their gradients, and the
+    record of how each bound was obtained. No argument is checked here beyond shapes:
+    the callers establish the bounds (and say how, in ``provenance``).
+
+    Parameters
+    ----------
+    A_coefficients : (p + 1, n, n) ndarray
+    B_coefficients : (p + 1, n, m) ndarray
+    premises, gradients : sequences of p callables
+        ``z_j(x)`` and ``grad z_j(x)``, broadcasting over ``(n, N)`` where they can.
+    region : (2, n) ndarray
+    bounds : (p, 2) ndarray
+    provenance : sequence of p str
+    xbar : (n,) ndarray or None
+    zeta : list of r (s_v, n) ndarray or None
+    zeta_provenance : str
+    identity : str, optional
+        How the model is known to be the plant (:attr:`SectorModel.identity`).
+    equations : PlantEquations, optional
+
+    Returns
+    -------
+    SectorModel
+
+    Examples
+    --------
+    One premise ``z = x1^2`` in ``[0, 1]`` on ``|x| <= 1``, proven elsewhere:
+
+    >>> import numpy as np
+    >>> from tsfuzzy.sector import assemble_sector_model
+    >>> sm = assemble_sector_model(
+    ...     np.array([[[0.0, 1.0], [-1.0, -1.0]], [[0.0, 0.0], [-1.0, 0.0]]]),
+    ...     np.array([[[0.0], [1.0]], [[0.0], [0.0]]]),
+    ...     [lambda x: np.asarray(x)[0] ** 2],
+    ...     [lambda x: np.array([2 * np.asarray(x)[0], 0.0 * np.asarray(x)[0]])],
+    ...     np.array([[-1.0, -1.0], [1.0, 1.0]]), np.array([[0.0, 1.0]]),
+    ...     ["proven: stated here"], None, None, "none")
+    >>> sm.model, sm.provenance
+    (TSModel(r=2, n=2, m=1, membership=yes, gradient=yes, region=yes), ('proven: stated here',))
+    """
+    premises, gradients = tuple(premises), tuple(gradients)
+    p = len(premises)
+    bnds = np.asarray(bounds, dtype=float)
+    lo, hi = np.asarray(region, dtype=float)
     corners = np.array(list(itertools.product((1, 0), repeat=p)), dtype=int)
     zc = np.where(corners == 1, bnds[:, 1], bnds[:, 0])               # (r, p)
+    A_arr, B_arr = np.asarray(A_coefficients, float), np.asarray(B_coefficients, float)
     A_rules = A_arr[0][None] + np.tensordot(zc, A_arr[1:], axes=1)
     B_rules = B_arr[0][None] + np.tensordot(zc, B_arr[1:], axes=1)
 
@@ -615,14 +700,12 @@ def sector_model(A_of_z: Callable[[np.ndarray], ArrayLike] | ArrayLike,
     model = TSModel(A_rules, B_rules, membership=membership, gradient=gradient,
                     region=np.stack([lo, hi]))
     gradient_error = check_gradient(model, np.stack([lo, hi]))
-
-    xbar, zeta, zeta_words = _theorem3_rows(lo, hi, premises, gradients, bnds, corners,
-                                            resolution, zeta_margin)
     return SectorModel(model=model, region=np.stack([lo, hi]), bounds=bnds,
                        provenance=tuple(provenance), corners=corners, xbar=xbar, zeta=zeta,
-                       zeta_provenance=zeta_words, gradient_error=gradient_error,
+                       zeta_provenance=zeta_provenance, gradient_error=gradient_error,
                        premises=premises, premise_gradients=gradients,
-                       A_coefficients=A_arr, B_coefficients=B_arr)
+                       A_coefficients=A_arr, B_coefficients=B_arr, identity=identity,
+                       equations=equations)
 
 
 def _nonnegative(name: str, value: Any) -> float:

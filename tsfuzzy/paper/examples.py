@@ -12,6 +12,12 @@
   sector model (:mod:`tsfuzzy.plants`, :mod:`tsfuzzy.sector`).
 * :func:`double_well` -- a Duffing-like double well with its exact four-rule sector
   model on ``|x| <= 1.5``.
+* :func:`ball_and_beam` -- a ball and beam (4 states, 2 premises) with its exact
+  four-rule sector model.
+
+The three plants are written once, as equations (:mod:`tsfuzzy.equations`): their
+numeric functions, the premises' gradients, the identity of the model with the plant and
+the proven bounds of the premises and of ``zeta`` all come from those equations.
 * :func:`random_spd` -- random symmetric positive definite matrices, for the chapters'
   numerical checks of the proofs (chapters 2 and 3).
 * :func:`random_model` -- the seeded random TS models of the study of chapter 9 (beyond
@@ -21,7 +27,6 @@
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +36,9 @@ from .._validation import integer, positive_scalar, real_array
 
 #: The range of the two spreads of :func:`random_model` (log-uniform between them).
 SPREAD_RANGE: tuple[float, float] = (0.1, 3.0)
+import sympy as sp
+
+from ..equations import PlantEquations, plant_equations
 from ..models import TSModel
 from ..plants import Plant
 from ..sector import SectorModel, sector_model
@@ -43,11 +51,13 @@ __all__ = [
     "LocalExample",
     "PlantExample",
     "ball_and_beam",
+    "ball_and_beam_equations",
     "doa_example",
     "doa_gradients",
     "doa_memberships",
     "double_well",
     "inverted_pendulum",
+    "pendulum_equations",
     "random_model",
     "random_plant",
     "random_spd",
@@ -286,6 +296,9 @@ class PlantExample:
         degrees at rest).
     parameters : dict of str to float
         The plant's constants.
+    equations : PlantEquations or None
+        The equations the plant and its sector model were derived from
+        (:mod:`tsfuzzy.equations`), or None (callables).
 
     Examples
     --------
@@ -293,7 +306,9 @@ class PlantExample:
     >>> from tsfuzzy.paper import examples
     >>> ex = examples.inverted_pendulum()
     >>> ex.plant, ex.approximation.r, ex.sector.model.r
-    (Plant('inverted pendulum', n=2, m=1, input-affine: yes), 2, 4)
+    (Plant('inverted pendulum', n=2, m=1, input-affine: yes, vectorized: yes), 2, 4)
+    >>> ex.sector.provenance[0][:7], ex.sector.identity[:7]
+    ('proven:', 'proven:')
     """
 
     plant: Plant
@@ -301,6 +316,7 @@ class PlantExample:
     approximation: TSModel | None
     initial_states: np.ndarray
     parameters: dict
+    equations: PlantEquations | None = None
 
 
 #: The constants of Tanaka and Wang's pendulum: g (m/s^2), pendulum mass m and cart
@@ -308,57 +324,42 @@ class PlantExample:
 PENDULUM = {"g": 9.8, "m": 2.0, "M": 8.0, "l": 0.5, "a": 1.0 / 10.0}
 
 
-_pendulum_last: tuple = (None, None)  # the last scalar x1 and its terms (one tuple)
+def _exact(value: float) -> sp.Rational:
+    """The decimal a constant is written as, exactly (``9.8`` is ``49/5``)."""
+    return sp.Rational(repr(float(value)))
 
 
-def _pendulum_terms(x1: ArrayLike) -> tuple:
-    """``sin x1 / x1``, its derivative, ``cos x1``, the denominator and its derivative.
+def pendulum_equations() -> PlantEquations:
+    """The pendulum's equations and its sector split, in SymPy (:data:`PENDULUM`).
 
-    A scalar ``x1`` equal to the last one returns the same terms: a simulation step of
-    the plant and its sector model asks for them about ten times at one state.
+    ``x1dot = x2``, ``x2dot = (g sin x1 - a m l x2^2 sin(2 x1) / 2 - a cos(x1) u) /
+    (4l/3 - a m l cos^2 x1)``, written ``x2dot = z1 x1 + z2 u`` with
+    ``z1 = sinc(x1) (g - a m l x2^2 cos x1) / (4l/3 - a m l cos^2 x1)`` and
+    ``z2 = -a cos x1 / (4l/3 - a m l cos^2 x1)``. The constants enter as the decimals
+    they are written as (``g = 49/5``).
+
+    Returns
+    -------
+    PlantEquations
+        With the identity proven.
+
+    Examples
+    --------
+    >>> from tsfuzzy.paper import examples
+    >>> eqs = examples.pendulum_equations()
+    >>> eqs.premise_symbols, eqs.identity[:7]
+    ((z1, z2), 'proven:')
     """
-    global _pendulum_last
-    x1 = np.asarray(x1, dtype=float)
-    if x1.ndim == 0:
-        key, terms = _pendulum_last  # read once: safe across threads
-        if key != float(x1) or terms is None:
-            terms = _pendulum_scalar(float(x1))
-            _pendulum_last = (float(x1), terms)
-        return terms
-    return _pendulum_compute(x1)
-
-
-def _pendulum_compute(x1: np.ndarray) -> tuple:
     c = PENDULUM
-    s, co = np.sin(x1), np.cos(x1)
-    small = np.abs(x1) < 1e-4
-    safe = np.where(small, 1.0, x1)
-    sinc = np.where(small, 1.0 - x1 ** 2 / 6.0, s / safe)
-    dsinc = np.where(small, -x1 / 3.0 + x1 ** 3 / 30.0, (safe * co - s) / safe ** 2)
-    aml = c["a"] * c["m"] * c["l"]
-    den = 4.0 * c["l"] / 3.0 - aml * co ** 2
-    dden = 2.0 * aml * co * s
-    return sinc, dsinc, s, co, den, dden, aml
-
-
-def _pendulum_scalar(v: float) -> tuple:
-    """:func:`_pendulum_compute` at one state, with ``math``: the same operations on the
-    same floats as numpy on a 0-d array (``x ** 2`` of an array is ``x * x``, a scalar's
-    ``co ** 2`` is ``pow``), without a dozen numpy calls (a plant simulation asks for a
-    new state about a thousand times)."""
-    c = PENDULUM
-    s, co = math.sin(v), math.cos(v)
-    if abs(v) < 1e-4:
-        sinc = 1.0 - v * v / 6.0
-        dsinc = -v / 3.0 + v ** 3 / 30.0
-    else:
-        sinc = s / v
-        dsinc = (v * co - s) / (v * v)
-    aml = c["a"] * c["m"] * c["l"]
-    den = 4.0 * c["l"] / 3.0 - aml * co ** 2
-    dden = 2.0 * aml * co * s
-    f64 = np.float64
-    return f64(sinc), f64(dsinc), f64(s), f64(co), f64(den), f64(dden), aml
+    g, a, m, l = (_exact(c[k]) for k in ("g", "a", "m", "l"))
+    x1, x2, u, z1, z2 = sp.symbols("x1 x2 u z1 z2")
+    den = 4 * l / 3 - a * m * l * sp.cos(x1) ** 2
+    field = [x2, (g * sp.sin(x1) - a * m * l * x2 ** 2 * sp.sin(2 * x1) / 2
+                  - a * sp.cos(x1) * u) / den]
+    premises = {z1: sp.sinc(x1) * (g - a * m * l * x2 ** 2 * sp.cos(x1)) / den,
+                z2: -a * sp.cos(x1) / den}
+    return plant_equations([x1, x2], [u], premises, A=[[0, 1], [z1, 0]], B=[[0], [z2]],
+                           field=field, name="inverted pendulum")
 
 
 def inverted_pendulum(angle: float = np.radians(88.0), velocity: float = 4.0) -> PlantExample:
@@ -380,7 +381,9 @@ def inverted_pendulum(angle: float = np.radians(88.0), velocity: float = 4.0) ->
     * ``sector``: an exact model on ``|x1| <= angle``, ``|x2| <= velocity``, with the
       premises ``z1 = sin(x1)/x1 (g - a m l x2^2 cos x1) / (4l/3 - a m l cos^2 x1)``
       (``x2dot = z1 x1 + z2 u``) and ``z2 = -a cos x1 / (4l/3 - a m l cos^2 x1)``:
-      four rules, bounds found by sampling (an estimate, see its ``provenance``). At
+      four rules, from :func:`pendulum_equations`: the identity with the plant proven
+      symbolically, the bounds and ``zeta`` proven by interval arithmetic (see its
+      ``provenance``). At
       ``|x1| = pi/2`` the input has no effect (``cos x1 = 0``): the region must stay
       inside ``|x1| < pi/2``, where the textbook states its exact model.
 
@@ -416,45 +419,10 @@ def inverted_pendulum(angle: float = np.radians(88.0), velocity: float = 4.0) ->
     velocity = positive_scalar("velocity", velocity)
     c = PENDULUM
     g, a = c["g"], c["a"]
-
-    def f(x: np.ndarray) -> np.ndarray:
-        _, _, s, co, den, _, aml = _pendulum_terms(x[0])
-        return np.array([x[1], (g * s - aml * x[1] ** 2 * s * co) / den])
-
-    def gx(x: np.ndarray) -> np.ndarray:
-        _, _, _, co, den, _, _ = _pendulum_terms(x[0])
-        return np.array([[0.0 * co], [-a * co / den]])  # broadcasts over (2, N) states
-
-    plant = Plant.affine(f, gx, 2, 1, name="inverted pendulum")
-
-    def z1(x: ArrayLike) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        sinc, _, _, co, den, _, aml = _pendulum_terms(x[0])
-        return sinc * (g - aml * x[1] ** 2 * co) / den
-
-    def dz1(x: ArrayLike) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        sinc, dsinc, s, co, den, dden, aml = _pendulum_terms(x[0])
-        q = g - aml * x[1] ** 2 * co
-        dq1 = aml * x[1] ** 2 * s
-        dq2 = -2.0 * aml * x[1] * co
-        d1 = (dsinc * q + sinc * dq1) / den - sinc * q * dden / den ** 2
-        return np.array([d1, sinc * dq2 / den])
-
-    def z2(x: ArrayLike) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        _, _, _, co, den, _, _ = _pendulum_terms(x[0])
-        return -a * co / den
-
-    def dz2(x: ArrayLike) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        _, _, s, co, den, dden, _ = _pendulum_terms(x[0])
-        return np.array([a * s / den + a * co * dden / den ** 2, 0.0 * x[1]])
-
-    A = [[[0.0, 1.0], [0.0, 0.0]], [[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]]
-    B = [[[0.0], [0.0]], [[0.0], [0.0]], [[0.0], [1.0]]]
     region = np.array([[-angle, -velocity], [angle, velocity]])
-    sector = sector_model(A, B, [z1, z2], [dz1, dz2], region)
+    equations = pendulum_equations()
+    plant = equations.plant()
+    sector = equations.sector_model(region)
 
     aml = c["a"] * c["m"] * c["l"]
     beta = np.cos(np.radians(88.0))
@@ -480,7 +448,8 @@ def inverted_pendulum(angle: float = np.radians(88.0), velocity: float = 4.0) ->
     x0 = np.array([[np.radians(v), 0.0] for v in (60.0, 80.0, 85.0)])
     return PlantExample(plant=plant, sector=sector, approximation=approximation,
                         initial_states=x0, parameters=dict(PENDULUM, angle=angle,
-                                                           velocity=velocity))
+                                                           velocity=velocity),
+                        equations=equations)
 
 
 def double_well(half_width: float = 1.5, damping: float = 1.0,
@@ -490,8 +459,8 @@ def double_well(half_width: float = 1.5, damping: float = 1.0,
     ``x1dot = x2``, ``x2dot = x1 - x1^3 - damping x2 - cubic_damping x2^3 + u``:
     the premises ``z1 = x1^2`` and ``z2 = x2^2`` give ``A(z) = [[0, 1], [1 - z1,
     -damping - cubic_damping z2]]``, ``B = [0, 1]'``, exact on
-    ``|x_k| <= half_width``, where both premises lie in ``[0, half_width^2]`` exactly
-    (the bounds are given, and checked on the sample).
+    ``|x_k| <= half_width``, where both premises lie in ``[0, half_width^2]`` (the
+    bounds are found and proven by interval arithmetic, from the equations).
 
     Parameters
     ----------
@@ -523,20 +492,18 @@ def double_well(half_width: float = 1.5, damping: float = 1.0,
     c1 = float(real_array("damping", damping))
     c3 = float(real_array("cubic_damping", cubic_damping))
 
-    def f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return np.array([x[1], x[0] - x[0] ** 3 - c1 * x[1] - c3 * x[1] ** 3 + u[0]])
-
-    plant = Plant(f, 2, 1, name="double well")
-    A = [[[0.0, 1.0], [1.0, -c1]], [[0.0, 0.0], [-1.0, 0.0]], [[0.0, 0.0], [0.0, -c3]]]
-    B = [[0.0], [1.0]]
-    sector = sector_model(
-        A, B, [lambda x: x[0] ** 2, lambda x: x[1] ** 2],
-        [lambda x: np.array([2.0 * x[0], 0.0 * x[0]]),
-         lambda x: np.array([0.0 * x[1], 2.0 * x[1]])],
-        np.array([[-w, -w], [w, w]]), bounds=[(0.0, w * w), (0.0, w * w)])
+    x1, x2, u, z1, z2 = sp.symbols("x1 x2 u z1 z2")
+    k1, k3 = _exact(c1), _exact(c3)
+    equations = plant_equations(
+        [x1, x2], [u], {z1: x1 ** 2, z2: x2 ** 2},
+        A=[[0, 1], [1 - z1, -k1 - k3 * z2]], B=[[0], [1]],
+        field=[x2, x1 - x1 ** 3 - k1 * x2 - k3 * x2 ** 3 + u], name="double well")
+    plant = equations.plant()
+    sector = equations.sector_model(np.array([[-w, -w], [w, w]]))
     x0 = 0.9 * w * np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
     return PlantExample(plant=plant, sector=sector, approximation=None, initial_states=x0,
-                        parameters={"half_width": w, "damping": c1, "cubic_damping": c3})
+                        parameters={"half_width": w, "damping": c1, "cubic_damping": c3},
+                        equations=equations)
 
 
 #: The ball and beam's constants: gravity, and ``1 / (1 + J / (m R^2))`` for a solid
@@ -544,13 +511,32 @@ def double_well(half_width: float = 1.5, damping: float = 1.0,
 BALL_G, BALL_B = 9.81, 1.0 / 1.4
 
 
-def _ball_sinc_gradient(x: np.ndarray) -> np.ndarray:
-    # grad of sin(theta) / theta: (theta cos theta - sin theta) / theta^2, -theta / 3 near 0
-    t = x[2]
-    safe = np.where(np.abs(t) < 1e-6, 1.0, t)
-    d = np.where(np.abs(t) < 1e-6, -t / 3.0,
-                 (safe * np.cos(safe) - np.sin(safe)) / safe ** 2)
-    return np.array([0.0 * t, 0.0 * t, d, 0.0 * t])
+def ball_and_beam_equations() -> PlantEquations:
+    """The ball and beam's equations and its sector split, in SymPy.
+
+    ``x = (r, rdot, theta, thetadot)``, ``rddot = b (r thetadot^2 - g sin theta)``,
+    ``thetaddot = u``, with ``z1 = sinc(theta)`` and ``z2 = thetadot^2``
+    (``g = 981/100``, ``b = 5/7``).
+
+    Returns
+    -------
+    PlantEquations
+        With the identity proven.
+
+    Examples
+    --------
+    >>> from tsfuzzy.paper import examples
+    >>> eqs = examples.ball_and_beam_equations()
+    >>> eqs.n, eqs.p, eqs.identity[:7]
+    (4, 2, 'proven:')
+    """
+    r, rd, th, thd, u, z1, z2 = sp.symbols("r rdot theta thetadot u z1 z2")
+    gs, bs = _exact(BALL_G), sp.Rational(5, 7)
+    return plant_equations(
+        [r, rd, th, thd], [u], {z1: sp.sinc(th), z2: thd ** 2},
+        A=[[0, 1, 0, 0], [bs * z2, 0, -bs * gs * z1, 0], [0, 0, 0, 1], [0, 0, 0, 0]],
+        B=[[0], [0], [0], [1]], field=[rd, bs * (r * thd ** 2 - gs * sp.sin(th)), thd, u],
+        name="ball and beam")
 
 
 def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0), *,
@@ -562,16 +548,17 @@ def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0), *,
     premises ``z1 = sin(theta) / theta`` (``np.sinc``, defined at 0) and
     ``z2 = thetadot^2`` give ``A(z)`` with ``b z2`` and ``-b g z1`` in its second row,
     ``B = e4``; the plant itself on the box ``|x_k| <= half_widths_k`` where the premises
-    keep to their bounds, which are sampled on a grid of the box and widened (an estimate,
-    ``sector.provenance``).
+    keep to their bounds, which are proven by interval arithmetic from the equations
+    (``sector.provenance``), as the identity of the model with the plant is
+    (``sector.identity``).
 
     Parameters
     ----------
     half_widths : (4,) array_like, optional
         The region (> 0).
     vectorized : bool, optional
-        The plant's ``f`` and ``g`` broadcast over states (``Plant.affine(...,
-        vectorized=True)``), for :func:`tsfuzzy.ensemble.simulate_batch`.
+        Kept for compatibility: the plant derived from the equations always broadcasts
+        over states (``Plant.affine(..., vectorized=True)``).
 
     Returns
     -------
@@ -594,31 +581,14 @@ def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0), *,
     if xbar.shape != (4,) or not np.all(xbar > 0):
         raise ValueError(f"half_widths must be 4 numbers > 0, got {half_widths!r}")
     g, b = BALL_G, BALL_B
-
-    def drift(x: np.ndarray) -> np.ndarray:
-        return np.array([x[1], b * (x[0] * x[3] ** 2 - g * np.sin(x[2])), x[3], 0.0 * x[3]])
-
-    def input_matrix(x: np.ndarray) -> np.ndarray:
-        zero = 0.0 * x[0]
-        return np.array([[zero], [zero], [zero], [zero + 1.0]])
-
-    plant = Plant.affine(drift, input_matrix, 4, 1, name="ball and beam",
-                         vectorized=vectorized)
-
-    def A_of_z(z: np.ndarray) -> np.ndarray:
-        return np.array([[0.0, 1.0, 0.0, 0.0], [b * z[1], 0.0, -b * g * z[0], 0.0],
-                         [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
-
-    sector = sector_model(
-        A_of_z, np.array([[0.0], [0.0], [0.0], [1.0]]),
-        [lambda x: np.sinc(x[2] / np.pi), lambda x: x[3] ** 2],
-        [_ball_sinc_gradient,
-         lambda x: np.array([0.0 * x[3], 0.0 * x[3], 0.0 * x[3], 2.0 * x[3]])],
-        xbar)
+    equations = ball_and_beam_equations()
+    plant = equations.plant()
+    sector = equations.sector_model(xbar)
     signs = np.array([[1.0, *rest] for rest in itertools.product((1.0, -1.0), repeat=3)])
     return PlantExample(plant=plant, sector=sector, approximation=None,
                         initial_states=0.5 * signs * xbar,
-                        parameters={"g": g, "b": b, "half_widths": xbar.copy()})
+                        parameters={"g": g, "b": b, "half_widths": xbar.copy()},
+                        equations=equations)
 
 
 def random_spd(rng: np.random.Generator, n: int, shift: float | None = None) -> np.ndarray:
