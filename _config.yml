@@ -65,10 +65,13 @@ sphinx:
     # The report's verdicts as badges, its tables in three columns (the evidence below
     # each claim), and the {verdict-summary} directive counting them at build time.
     verdicts: book/_ext
+    # The bibliography's labels: alpha, without the "ed" of the paper's year "undated".
+    bib_labels: book/_ext
   config:
     # A notebook that raises fails the build instead of only warning.
     nb_execution_raise_on_error: true
     bibtex_reference_style: author_year
+    bibtex_default_style: tsfuzzy_alpha
     # Chapters cite with {footcite} and end with {footbibliography} (per-chapter
     # references without duplicate citations). myst-parser 3 checks footnote references
     # before sphinxcontrib-bibtex has added their definitions and warns about each one

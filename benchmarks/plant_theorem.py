@@ -162,20 +162,28 @@ def run() -> dict:
         "enclosures": rows, "largest_excess": max(r["excess"] for r in rows),
         "excess_target": 0.01,
     }
+    return out
+
+
+def report(res: dict) -> None:
+    """Print the figures of :func:`run`."""
+    med, first, targets = res["median_s"], res["first_s"], res["targets_s"]
     for k, v in med.items():
-        print(f"{k:>14}: {v:7.3f} s (first {first['times'][k]:.3f} s)"
-              + (f", target {TARGETS[k]:g} s" if k in TARGETS else ""))
-    print(f"Theorem 3: {d.verdict}; region {roa.status} (rests on {list(roa.rests_on)}); "
-          f"share {roa.share:.3f} ({roa.share_how[:8]})")
-    print(f"pendulum: proven model in {pend_s:.2f} s; excess beyond a 401 x 401 sample: "
-          f"bounds {100 * pend_excess:.3f} %, zeta {100 * zeta_excess:.3f} %")
-    for r in rows:
+        aim = f", target {targets[k]:g} s" if k in targets else ""
+        print(f"{k:>14}: {v:7.3f} s (first {first[k]:.3f} s){aim}")
+    print(f"Theorem 3: {res['verdict']}; region {res['region_status']} (rests on "
+          f"{res['rests_on']}); share {res['share']:.3f} "
+          f"({res['share_how'].split(':')[0]})")
+    pend = res["pendulum"]
+    print(f"pendulum: proven model in {pend['proven_model_s']:.2f} s; excess beyond a "
+          f"401 x 401 sample: bounds {100 * pend['excess_beyond_sample']:.3f} %, zeta "
+          f"{100 * pend['zeta_excess_beyond_sample']:.3f} %")
+    for r in res["enclosures"]:
         print(f"  {r['what']:<34} enclosure [{r['enclosure'][0]:.6g}, "
               f"{r['enclosure'][1]:.6g}], true [{r['true'][0]:.6g}, {r['true'][1]:.6g}], "
               f"sampled [{r['sampled'][0]:.6g}, {r['sampled'][1]:.6g}]: excess "
               f"{100 * r['excess']:.3f} % of the true width")
-    return out
 
 
 if __name__ == "__main__":
-    run()
+    report(run())

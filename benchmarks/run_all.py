@@ -17,7 +17,9 @@ installed), ``decay_rate.py`` (the certified bisection of the largest decay rate
 against Clarabel's time), ``local_scaling.py`` (Theorem 3 as r and n grow: the first
 design and re-solves against Clarabel's time), ``plant_ensemble.py`` (24 trajectories
 of 20 s of a 4-state plant, a ball and beam, through the ensemble, and one
-``simulate_plant`` trajectory) and ``book_build.py`` (the
+``simulate_plant`` trajectory), ``plant_theorem.py`` (a plant from its equations to a
+proven region of attraction: the proven model, one Theorem 3 design, the region, and the
+tightness of the enclosures) and ``book_build.py`` (the
 ``-W -n`` book build and the nbval suite, in that same clone). Each prints its figures as
 it finishes. Uncommitted changes of the working tree are not measured (the script says
 so when there are some). Files a study writes besides its figures (its ``OUTPUTS``,
@@ -72,6 +74,7 @@ STUDIES = (("sweep", "sweep"),
            ("decay_rate", "decay_rate"),
            ("local_scaling", "local_scaling"),
            ("plant_ensemble", "plant_ensemble"),
+           ("plant_theorem", "plant_theorem"),
            ("book_build", "book_build"))
 NAMES = tuple(name for name, _ in STUDIES)
 PACKAGES = ("numpy", "scipy", "cvxpy", "clarabel", "jupyter-book", "nbval", "tsfuzzy")

@@ -251,6 +251,28 @@ def test_theorem2_where_the_bound_holds_a_priori():
             "hdot bound").status == "not established"
 
 
+def test_theorem2_is_proven_where_the_bound_holds_a_priori_on_equations():
+    """The same plant written as equations: zeta is proven, and so is the a priori
+    bound on hdot (the premise depends on x1 only, whose derivative x2 is undriven)."""
+    import sympy as sp
+
+    from tsfuzzy import equations as teq
+
+    x1, x2, u, z = sp.symbols("x1 x2 u z")
+    eqs = teq.plant_equations([x1, x2], [u], {z: sp.sinc(x1)}, A=[[0, 1], [-z, -1]],
+                              B=[[0], [1]], field=[x2, -sp.sin(x1) - x2 + u])
+    sm = eqs.sector_model([1.0, 1.0])
+    d = tsf.design_global(sm.model, alpha=0.05, phi=5.0)
+    assert d.verdict == "feasible"
+    roa = attraction.region_of_attraction(d, sm, resolution=101)
+    h = roa.hypothesis("hdot bound")
+    assert h.status == "proven", h.by
+    assert roa.status == "proven" and roa.rests_on == ()
+    # the a priori bound: max |dh/dx1| max |x2| on the box, below the design's phi = 5
+    G = np.abs(np.concatenate(sm.zeta)).max(axis=0)
+    assert G[1] == 0 and G[0] * 1.0 <= 5.0
+
+
 # -- bad input ---------------------------------------------------------------------------
 
 def test_bad_input_is_refused(case):

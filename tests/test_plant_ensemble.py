@@ -106,7 +106,8 @@ def test_a_plant_declared_vectorized_that_does_not_broadcast_is_refused(ball_and
     x0 = np.random.default_rng(2).uniform(-0.5, 0.5, (4, 4)) * REGION
     constant_g = Plant.affine(_drift, lambda x: np.array([[0.0], [0.0], [0.0], [1.0]]),
                               4, 1, name="constant g", vectorized=True)
-    ragged_f = Plant.affine(lambda x: np.array([x[1], -G0 * B0 * np.sin(x[2]), x[3], 0.0]),
+    ragged_f = Plant.affine(lambda x: np.array([x[1], B0 * (x[0] * x[3] ** 2
+                                                       - G0 * np.sin(x[2])), x[3], 0.0]),
                             _input, 4, 1, name="ragged f", vectorized=True)
     mixing_f = Plant.affine(lambda x: _drift(x) * np.sum(np.abs(x)) / np.sum(np.abs(x), 0),
                             _input, 4, 1, name="mixing f", vectorized=True)

@@ -67,14 +67,16 @@ def test_a_general_plant_is_solved_by_newton_as_the_affine_one(pendulum, theorem
     p = pendulum.plant
     general = Plant(lambda x, u: p.field(x, u), 2, 1, name="same, general")
     x0 = pendulum.initial_states[1]
-    a = simulate_plant(p, theorem2, x0, (0.0, 1.0), t_eval=[0.5, 1.0])
-    b = simulate_plant(general, theorem2, x0, (0.0, 1.0), t_eval=[0.5, 1.0])
+    a = simulate_plant(p, theorem2, x0, (0.0, 1.0), t_eval=[0.5, 1.0], approximate=True)
+    b = simulate_plant(general, theorem2, x0, (0.0, 1.0), t_eval=[0.5, 1.0],
+                       approximate=True)
     np.testing.assert_allclose(b.x, a.x, atol=1e-7)
     np.testing.assert_allclose(b.hdot, a.hdot, atol=1e-5)
 
 
 def test_hdot_beyond_the_phi_the_design_assumed_is_reported(pendulum, theorem2):
-    res = simulate_plant(pendulum.plant, theorem2, pendulum.initial_states[2], (0.0, 3.0))
+    res = simulate_plant(pendulum.plant, theorem2, pendulum.initial_states[2], (0.0, 3.0),
+                         approximate=True)
     assert res.bounds_from == "the design's derivative vertices"
     np.testing.assert_array_equal(res.upper, [1.0, 1.0])
     assert res.max_abs_hdot.max() > 1.0          # |hdot| reaches about 4 at phi = 1
@@ -98,7 +100,8 @@ def test_leaving_the_region_stops_the_integration_and_is_reported():
 
 def test_a_quadratic_design_assumes_no_bound(pendulum):
     d = tsf.design_quadratic(pendulum.approximation)
-    res = simulate_plant(pendulum.plant, d, pendulum.initial_states[0], (0.0, 1.0))
+    res = simulate_plant(pendulum.plant, d, pendulum.initial_states[0], (0.0, 1.0),
+                         approximate=True)
     assert res.lower is None and res.hdot_exit == np.inf and res.ok
     assert np.all(res.loop_det == 1.0)
 
@@ -108,7 +111,8 @@ def test_the_batch_on_the_plant_agrees_with_simulate_plant(pendulum, theorem2):
     batch = tsf.ensemble.simulate_batch(pendulum.approximation, theorem2, x0, t_final=0.5,
                                         dt=0.001, plant=pendulum.plant, store_every=500)
     for k, x in enumerate(x0):
-        one = simulate_plant(pendulum.plant, theorem2, x, (0.0, 0.5), t_eval=[0.5])
+        one = simulate_plant(pendulum.plant, theorem2, x, (0.0, 0.5), t_eval=[0.5],
+                             approximate=True)
         np.testing.assert_allclose(batch.x[-1, k], one.x[-1], atol=1e-7)
     with pytest.raises(ValueError, match="input-affine"):
         tsf.ensemble.simulate_batch(
@@ -140,7 +144,7 @@ def test_a_plant_that_raises_propagates_with_the_point(pendulum, theorem2):
 
     with pytest.raises(RuntimeError, match="my plant") as info:
         simulate_plant(Plant(f, 2, 1, name="mine"), theorem2, pendulum.initial_states[1],
-                       (0.0, 2.0))
+                       (0.0, 2.0), approximate=True)
     assert any("'mine' at x =" in note for note in info.value.__notes__)
 
 

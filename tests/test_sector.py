@@ -79,9 +79,15 @@ def test_the_model_is_the_plant_on_its_region(which, well, pendulum):
 
 
 def test_the_well_with_given_bounds_checks_them(well):
+    given = sector_model(A_WELL, B_WELL, PREMISES, GRADIENTS, REGION,
+                         bounds=[(0.0, 2.25), (0.0, 2.25)])
+    assert all(p.startswith("given, checked on a grid of 141 x 141")
+               for p in given.provenance)
+    # the book's double well, from its equations: the same bounds, proven
     sm = well.sector
     np.testing.assert_array_equal(sm.bounds, [[0.0, 2.25], [0.0, 2.25]])
-    assert all(p.startswith("given, checked on a grid of 141 x 141") for p in sm.provenance)
+    np.testing.assert_array_equal(sm.model.A, given.model.A)
+    assert all(p.startswith("proven: interval arithmetic") for p in sm.provenance)
     np.testing.assert_array_equal(sm.corners, [[1, 1], [1, 0], [0, 1], [0, 0]])
     # rule (1, 1) is the corner z = (2.25, 2.25)
     np.testing.assert_allclose(sm.model.A[0], [[0, 1], [1 - 2.25, -1 - 2.25]])
@@ -115,8 +121,11 @@ def test_callables_and_coefficients_give_the_same_model(well):
 
 
 def test_zeta_holds_the_gradients_on_the_box(well, pendulum):
-    for sm in (well.sector, pendulum.sector):
-        assert sm.zeta_provenance.startswith("estimate")
+    sampled = sector_model(A_WELL, B_WELL, PREMISES, GRADIENTS, REGION,
+                           bounds=[(0.0, 2.25), (0.0, 2.25)])
+    assert sampled.zeta_provenance.startswith("estimate")
+    for sm in (well.sector, pendulum.sector, sampled):
+        assert sm.zeta_provenance.startswith(("estimate", "proven: interval arithmetic"))
         assert tsf.gradients.check_zeta(sm.model, sm.zeta, sm.xbar, resolution=41) == 0.0
         inputs = sm.local_inputs
         assert set(inputs) == {"xbar", "zeta"} and len(inputs["zeta"]) == 4

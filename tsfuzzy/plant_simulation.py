@@ -9,6 +9,15 @@ for an input-affine plant it is the linear system
 plant, Newton's iteration on ``u`` solves that same linear system with ``f`` linearised
 in ``u`` (``df/du`` by central differences) until ``u`` settles.
 
+Before integrating, the plant is compared with the model it is simulated for: the
+plant's field ``f(x, u)`` against the model's ``A(h(x)) x + B(h(x)) u`` on a sample of
+the model's region (a grid and seeded random points, a few inputs at each). A plant that
+disagrees by more than :data:`MODEL_CHECK_TOL`, relative to the size of the field on the
+sample, is refused with the worst point named; a model meant as an approximation of the
+plant (the pendulum's two-rule model) is declared so with ``approximate=True``, which
+skips the comparison. The sample is evidence that the model is the plant, not a proof;
+the result records what was done (``PlantSimulation.model_check``).
+
 The result (:class:`PlantSimulation`) says, along the trajectory, when the state left
 the model's region (where a sector model is exact and its memberships are defined),
 when some ``hdot_k`` left the bounds the design assumed (``|hdot_k| <= phi_k`` of
@@ -31,13 +40,28 @@ from .models import TSModel, blend, check_model
 from .plants import Plant, check_plant
 from .simulation import AlgebraicLoopError, loop_system, solve_loop
 
-__all__ = ["DET_MIN", "PlantSimulation", "simulate_plant"]
+__all__ = ["DET_MIN", "MODEL_CHECK_TOL", "PlantSimulation", "simulate_plant"]
 
 #: The integration stops when ``|det(I_r - G C)|`` falls below this (the law is not
 #: defined where the loop matrix is singular).
 DET_MIN = 1e-6
 
+#: The largest relative disagreement between the plant's field and the model's dynamics
+#: that :func:`simulate_plant` accepts on its sample of the model's region:
+#: ``max |f(x, u) - A(h(x)) x - B(h(x)) u| / S`` over the sample, with ``S`` the largest
+#: entry of either field there. An exact model (a sector model on its region) differs
+#: from its plant by rounding, about ``1e-15`` of ``S``; a model of another plant (a
+#: sign flipped, a parameter changed by a part in a thousand) by far more than this.
+MODEL_CHECK_TOL = 1e-6
+
 _NEWTON_ITERATIONS = 50
+
+# the sample of the model check: a grid of k^n nodes (k = 5, 4 or 3, the largest with
+# at most _CHECK_GRID nodes; beyond, _CHECK_GRID nodes of the 3^n grid drawn at random)
+# and _CHECK_RANDOM uniform points, all drawn from a generator seeded with _CHECK_SEED
+_CHECK_GRID = 256
+_CHECK_RANDOM = 64
+_CHECK_SEED = 0
 
 
 # -- the closed loop on the plant -------------------------------------------------------
@@ -75,6 +99,101 @@ def _plant_loop(plant: Plant, model: TSModel, K: np.ndarray, L: np.ndarray,
     xdot = plant.field_unchecked(x, u)
     hdot = G @ xdot
     return xdot, hdot, u, h, float(np.linalg.det(M))
+
+
+# -- the plant against the model -------------------------------------------------------
+
+def _check_sample(region: np.ndarray) -> np.ndarray:
+    """``(N, n)`` states of the region: a grid of ``k^n`` nodes and seeded random points."""
+    lo, hi = region
+    n = lo.size
+    rng = np.random.default_rng(_CHECK_SEED)
+    k = next((k for k in (5, 4, 3) if k ** n <= _CHECK_GRID), None)
+    if k is not None:
+        axes = [np.linspace(lo[j], hi[j], k) for j in range(n)]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+    else:  # n >= 6: nodes of the 3^n grid drawn at random, and the centre
+        steps = rng.integers(0, 3, size=(_CHECK_GRID - 1, n)) / 2.0
+        grid = np.vstack([(lo + hi) / 2.0, lo + steps * (hi - lo)])
+    return np.vstack([grid, lo + rng.random((_CHECK_RANDOM, n)) * (hi - lo)])
+
+
+def _plant_terms(plant: Plant, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``f(X)`` (N, n) and ``g(X)`` (N, n, m) of an input-affine plant: batched where the
+    plant allows it, else state by state (a plant declared vectorized whose functions do
+    not broadcast is evaluated pointwise, as the closed loop evaluates it)."""
+    try:
+        return plant.affine_terms_many(X)
+    except ValueError:
+        if not plant.vectorized:
+            raise
+    F = np.array([plant.drift(x) for x in X]).reshape(X.shape)
+    G = np.array([plant.input_matrix(x) for x in X]).reshape(*X.shape, plant.m)
+    return F, G
+
+
+def _plant_fields(plant: Plant, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """``f(x, u)`` (N, q, n) at states ``X`` (N, n) and inputs ``U`` (q, m), every pair."""
+    N, q = X.shape[0], U.shape[0]
+    if plant.is_affine:
+        F, G = _plant_terms(plant, X)
+        return F[:, None, :] + np.einsum("kij,qj->kqi", G, U)
+    XX, UU = np.repeat(X, q, axis=0), np.tile(U, (N, 1))
+    try:
+        out = plant.field_many(XX, UU)
+    except ValueError:
+        if not plant.vectorized:
+            raise
+        out = np.array([plant.field_unchecked(x, u) for x, u in zip(XX, UU)])
+    return out.reshape(N, q, plant.n)
+
+
+def _model_check(plant: Plant, model: TSModel) -> str:
+    """Compare the plant's field with the model's dynamics on a sample of its region.
+
+    Returns the record's words; raises ``ValueError`` naming the worst point if the
+    largest relative disagreement exceeds :data:`MODEL_CHECK_TOL`.
+    """
+    X = _check_sample(model.region)
+    try:
+        H = model.memberships_many(X)                               # (N, r)
+        # the inputs: 0 and +-s_j e_j, with s_j the input whose effect through the
+        # model's largest entry of B_i[:, j] equals the plant's largest drift entry on
+        # the sample (an input of the plant's size)
+        f0 = _plant_fields(plant, X, np.zeros((1, model.m)))[:, 0]
+        size = float(np.abs(f0).max()) or 1.0
+        column = np.abs(model.B).max(axis=(0, 1))                   # (m,)
+        s = np.array([size / c if c > 0 else 1.0 for c in column])
+        U = np.vstack([np.zeros(model.m), np.diag(s), -np.diag(s)])  # (q, m), q = 1 + 2m
+        F = np.concatenate([f0[:, None], _plant_fields(plant, X, U[1:])], axis=1)
+    except Exception as exc:
+        exc.add_note("tsfuzzy: raised while simulate_plant compared the plant with the "
+                     "model on a sample of the model's region (approximate=True skips "
+                     "the comparison)")
+        raise
+    drift = np.einsum("kr,rij,kj->ki", H, model.A, X)              # (N, n)
+    Bh = np.einsum("kr,rij->kij", H, model.B)                       # (N, n, m)
+    M = drift[:, None, :] + np.einsum("kij,qj->kqi", Bh, U)         # (N, q, n)
+    scale = max(float(np.abs(F).max()), float(np.abs(M).max()))
+    error = np.abs(F - M).max(axis=2)                               # (N, q)
+    worst = np.unravel_index(int(np.argmax(error)), error.shape)
+    rel = float(error[worst]) / scale if scale > 0 else 0.0
+    if rel > MODEL_CHECK_TOL:
+        k, j = worst
+        shown, tol = _validation.comparable(rel, MODEL_CHECK_TOL)
+        with np.printoptions(precision=6, floatmode="maxprec"):
+            raise ValueError(
+                f"the plant {plant.name!r} disagrees with the model at x = {X[k]}, u = "
+                f"{U[j]}: the plant's f(x, u) = {F[k, j]}, the model's A(h(x)) x + "
+                f"B(h(x)) u = {M[k, j]} (relative disagreement {shown} > MODEL_CHECK_TOL"
+                f" = {tol}, relative to the largest entry of either field, {scale:.6g}, "
+                f"on a sample of {X.shape[0]} points of the model's region, "
+                f"{U.shape[0]} inputs at each); if the model is an approximation of "
+                f"the plant, pass approximate=True to simulate it on the plant all "
+                f"the same")
+    return (f"the model agrees with the plant on a sample of {X.shape[0]} points of its "
+            f"region, {U.shape[0]} inputs at each (largest relative disagreement "
+            f"{rel:.1g}, tolerance {MODEL_CHECK_TOL:g}): evidence, not a proof")
 
 
 def _design_bounds(design: Any, r: int) -> tuple[np.ndarray | None, np.ndarray | None, str]:
@@ -136,6 +255,14 @@ class PlantSimulation:
         ``solve_ivp``'s success flag (True also when stopped by an event).
     message : str
         Why the integration stopped (``""`` if it reached the end of ``t_span``).
+    model_check : str
+        What was checked of the plant against the model before integrating: ``"the
+        model agrees with the plant on a sample of N points of its region, ..."``
+        (the largest relative disagreement found and :data:`MODEL_CHECK_TOL`; a
+        sample is evidence, not a proof), ``"skipped: the model is declared an
+        approximation of the plant (approximate=True)"``, or ``"no region: not
+        checked ..."`` for a model that states no region. ``""`` for a result built by
+        hand.
 
     Examples
     --------
@@ -144,13 +271,16 @@ class PlantSimulation:
     >>> from tsfuzzy.paper import examples
     >>> ex = examples.inverted_pendulum()
     >>> d = tsf.design_quadratic(ex.approximation)
-    >>> res = tsf.simulate_plant(ex.plant, d, [np.radians(60.0), 0.0], (0.0, 3.0))
+    >>> res = tsf.simulate_plant(ex.plant, d, [np.radians(60.0), 0.0], (0.0, 3.0),
+    ...                          approximate=True)
     >>> res.ok, res.region_exit, res.bounds_from
     (True, inf, 'none: the design assumes no bound on hdot')
     >>> bool(abs(res.x[-1, 0]) < 1e-2)
     True
     >>> res.region_exit_coordinate, res.region_exit_face
     (None, '')
+    >>> res.model_check
+    'skipped: the model is declared an approximation of the plant (approximate=True)'
     """
 
     t: np.ndarray
@@ -170,6 +300,7 @@ class PlantSimulation:
     message: str
     region_exit_coordinate: int | None = field(default=None, repr=False)
     region_exit_face: str = field(default="", repr=False)
+    model_check: str = field(default="", repr=False)
 
     @property
     def ok(self) -> bool:
@@ -183,7 +314,8 @@ class PlantSimulation:
 def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float, float],
                    *, model: TSModel | None = None, t_eval: ArrayLike | None = None,
                    phi: ArrayLike | None = None, stop_outside: bool = True,
-                   det_min: float = DET_MIN, **solve_ivp_kwargs: Any) -> PlantSimulation:
+                   det_min: float = DET_MIN, approximate: bool = False,
+                   **solve_ivp_kwargs: Any) -> PlantSimulation:
     """Integrate a design's closed loop on the plant itself.
 
     Parameters
@@ -213,6 +345,18 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
         the integration.
     det_min : float, optional
         Stop when ``|det(I_r - G C)|`` falls below it (:data:`DET_MIN`).
+    approximate : bool, optional
+        Whether the model is declared an approximation of the plant (as the
+        pendulum's two-rule linearisation is), to be simulated on the plant all the
+        same. By default (False) the plant's field ``f(x, u)`` is first compared with
+        the model's ``A(h(x)) x + B(h(x)) u`` on a sample of the model's region: the
+        nodes of a grid (``5^n``, ``4^n`` or ``3^n`` nodes, at most 256) and 64 seeded
+        random points, each with the inputs ``0`` and ``+-s_j e_j`` (``s_j`` an input
+        of the plant's size: the plant's largest drift entry on the sample over the
+        model's largest entry of ``B_i[:, j]``). A largest disagreement above
+        :data:`MODEL_CHECK_TOL`, relative to the largest entry of either field on the
+        sample, is refused. With True, or for a model without a region, the comparison
+        is skipped; ``PlantSimulation.model_check`` records which.
     **solve_ivp_kwargs
         Passed to ``scipy.integrate.solve_ivp``; defaults ``rtol=1e-8``,
         ``atol=1e-10``, ``method="RK45"``.
@@ -221,19 +365,29 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
     -------
     PlantSimulation
         With ``region_exit`` and, for it, which coordinate left the region and through
-        which face (``region_exit_coordinate``, ``region_exit_face``).
+        which face (``region_exit_coordinate``, ``region_exit_face``), and what was
+        checked of the plant against the model (``model_check``).
 
     Raises
     ------
     TypeError
-        If ``plant`` is not a :class:`Plant`, or no model is given or found.
+        If ``plant`` is not a :class:`Plant`, or no model is given or found, or
+        ``approximate`` or ``stop_outside`` is not a bool.
     ValueError
         If the sizes of plant, model and gains differ, ``x0`` lies outside the region or
-        has the wrong shape, or ``t_span`` is not increasing. An exception of the
-        plant's own functions propagates, with a note naming the state.
+        has the wrong shape, or ``t_span`` is not increasing. If the plant disagrees
+        with the model on the sample of its region (without ``approximate=True``): the
+        message names the worst state ``x``, the input ``u``, both fields there and
+        the relative disagreement. An exception of the plant's own functions
+        propagates, with a note naming the state.
 
     Notes
     -----
+    The comparison with the model is evidence that the model is the plant on its
+    region, not a proof: a disagreement between the sampled points goes unseen. It
+    costs about ``(1 + 2m) N`` evaluations of the plant's field (``N <= 320`` states),
+    one batched call for a plant whose functions broadcast.
+
     Exits are located by ``solve_ivp``'s events: the region's faces, ``hdot_k`` at
     ``lower_k`` or ``upper_k`` (non-terminal) and ``|det| = det_min`` (terminal). The
     maxima (``max_abs_hdot``, ``min_loop_det``) are over the stored times only.
@@ -241,18 +395,35 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
     Examples
     --------
     The pendulum from 80 degrees under Theorem 2's design for the two-rule model, with
-    the plant's ``hdot`` watched against the ``phi = 1`` the design assumed:
+    the plant's ``hdot`` watched against the ``phi = 1`` the design assumed. The
+    two-rule model is an approximation of the pendulum, declared so:
 
     >>> import numpy as np
     >>> import tsfuzzy as tsf
     >>> from tsfuzzy.paper import examples
     >>> ex = examples.inverted_pendulum()
     >>> d = tsf.design_global(ex.approximation, alpha=0.05, phi=1.0)
-    >>> res = tsf.simulate_plant(ex.plant, d, [np.radians(80.0), 0.0], (0.0, 3.0))
+    >>> res = tsf.simulate_plant(ex.plant, d, [np.radians(80.0), 0.0], (0.0, 3.0),
+    ...                          approximate=True)
     >>> res.bounds_from, res.upper
     ("the design's derivative vertices", array([1., 1.]))
     >>> bool(res.max_abs_hdot.max() > 0), res.min_loop_det > 0
     (True, True)
+
+    The double well's sector model is exact on its region, and passes the comparison;
+    the same plant with the sign of its input flipped is refused:
+
+    >>> well = examples.double_well()
+    >>> d = tsf.design_quadratic(well.sector.model)
+    >>> res = tsf.simulate_plant(well.plant, d, [0.5, 0.0], (0.0, 1.0))
+    >>> res.model_check.startswith("the model agrees with the plant on a sample of 89")
+    True
+    >>> flipped = tsf.plants.Plant(lambda x, u: well.plant.field(x, -u), 2, 1,
+    ...                            name="flipped")
+    >>> tsf.simulate_plant(flipped, d, [0.5, 0.0], (0.0, 1.0))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: the plant 'flipped' disagrees with the model at x = [...], u = [...]: ...
     """
     plant = check_plant(plant)
     if model is None:
@@ -277,10 +448,19 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
         raise ValueError(f"t_span must be (t0, tf) with tf > t0, got {t_span}")
     stop_outside = _validation.boolean("stop_outside", stop_outside)
     det_min = _validation.positive_scalar("det_min", det_min)
+    approximate = _validation.boolean("approximate", approximate)
     region = model.region
     if region is not None and not model.in_region(x0):
         raise ValueError(f"x0 = {x0} lies outside the model's region "
                          f"{region[0]} <= x <= {region[1]}")
+    if approximate:
+        model_check = ("skipped: the model is declared an approximation of the plant "
+                       "(approximate=True)")
+    elif region is None:
+        model_check = ("no region: not checked (the model states no region on which "
+                       "to compare it with the plant)")
+    else:
+        model_check = _model_check(plant, model)
     lower, upper, bounds_from = _design_bounds(design, model.r)
     if phi is not None:
         phi = _validation.bound_vector("phi", phi, model.r, nonnegative=True)
@@ -375,7 +555,7 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
         lower=lower, upper=upper, bounds_from=bounds_from, max_abs_hdot=max_abs,
         min_loop_det=float(np.nanmin(np.abs(DET))) if np.isfinite(DET).any() else np.nan,
         success=bool(sol.success), message=message, region_exit_coordinate=coordinate,
-        region_exit_face=face)
+        region_exit_face=face, model_check=model_check)
 
 
 def _exit_face(region: np.ndarray, x: np.ndarray) -> tuple[int, str]:
