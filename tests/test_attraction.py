@@ -193,9 +193,10 @@ def test_theorem3_omega1_and_its_hypotheses(theorem3):
                          ("loop factors", "X")):
         m = d.family_margins[family]
         assert status[name] == ("proven" if m <= 0 else "within tolerance"), (name, m)
-    tolerated = {name for name, st in status.items() if st != "proven"}
-    assert roa.status == ("proven" if not tolerated else "not proven")
-    assert set(roa.rests_on) == tolerated
+    # the non-strict families are posed with the margin NONSTRICT_MARGIN, so they hold
+    # as the theorem states them (<= 0), and nothing rests on a tolerance
+    assert all(m <= 0 for m in d.family_margins.values()), d.family_margins
+    assert roa.status == "proven" and roa.rests_on == ()
     assert sm.zeta_provenance in roa.hypothesis("zeta").by
     assert roa.level == 1.0 and roa.ellipse is None
     assert roa.share_how.startswith("sampled") and roa.ball_how.startswith("sampled")

@@ -110,9 +110,14 @@ def test_a_second_design_of_the_same_structure_does_not_recompile():
     {"alpha": 0.01, "phi": 20.0, "mu": 0.6},
 ])
 def test_direct_and_cvxpy_paths_agree(params):
+    # the cvxpy path at tight tolerances: at the flat optimum of q_form="no-mu" its H moves
+    # by 4e-6 (relative) between Clarabel's default and tight tolerances, while the
+    # direct path ends "optimal_inaccurate" at its own accuracy either way
     kw = dict(xbar=EX.xbar, zeta=EX.zeta, **params)
     direct = tsf.design_local(EX.model, **kw)
-    cvx = tsf.design_local(EX.model, solver_options={"path": "cvxpy"}, **kw)
+    cvx = tsf.design_local(EX.model, solver_options={
+        "path": "cvxpy", "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+        **kw)
     assert (direct.path, cvx.path) == ("direct", "cvxpy")
     assert direct.verdict == cvx.verdict
     assert direct.log_det_H == pytest.approx(cvx.log_det_H, rel=1e-6, abs=1e-7)
@@ -172,3 +177,22 @@ def test_pendulum_insufficient_progress_is_a_thin_infeasibility():
     narrow = examples.inverted_pendulum(angle=np.radians(60.0)).sector
     d = tsf.design_local(narrow.model, mu=0.6, **kw, **narrow.local_inputs)
     assert d.feasible, d.message
+
+
+@pytest.mark.parametrize("plant", ["inverted_pendulum", "double_well", "ball_and_beam"])
+@pytest.mark.parametrize("derivative_gain", [True, False])
+def test_the_non_strict_families_hold_as_stated(plant, derivative_gain):
+    """Posed with the margin NONSTRICT_MARGIN, the non-strict families of Theorem 3
+    (eq-omega1, eq-qii / eq-qij, eq-xiuq, eq-lyapqf) are certified <= 0 as the theorem
+    states them, not only within the tolerance tol (issue 39)."""
+    from tsfuzzy._solve.formulation import NONSTRICT_MARGIN
+
+    assert 0 < NONSTRICT_MARGIN <= tsf.results.FAMILY_TOL
+    sm = getattr(examples, plant)().sector
+    kw = {"alpha": 0.05, "phi": 2.0, "mu": 0.8} if derivative_gain else \
+        {"alpha": 0.05, "phi": 2.0}
+    d = tsf.design_local(sm.model, derivative_gain=derivative_gain, **kw,
+                         **sm.local_inputs)
+    assert d.verdict == "feasible"
+    assert all(m <= 0 for f, m in d.family_margins.items() if f != "theo_suff"), \
+        d.family_margins

@@ -18,7 +18,8 @@ established, and sizes the set in a reader's terms (:class:`RegionOfAttraction`)
   that holds the origin of ``{x in the box : x'P(h(x))x <= 1}``. Hypotheses: eq-theo-suff
   (strict, certified); eq-omega1 puts the set in the box, eq-qii / eq-qij bound
   ``|hdot_v| <= phi_v`` on it (with eq-xiuq's loop factors, with the derivative gain):
-  non-strict families, proven when their certified margins are ``<= 0`` and otherwise
+  non-strict families, posed with a small margin (``NONSTRICT_MARGIN``, 1e-7) so that
+  they hold as stated: proven when their certified margins are ``<= 0``, and otherwise
   accepted at the certificate's tolerance ``tol`` (``FAMILY_TOL``), which is said; the
   law is well posed there (:attr:`~tsfuzzy.results.LocalDesign.well_posed`); ``zeta``
   encloses the membership gradients on the box (the sector model's

@@ -151,13 +151,19 @@ def design_local(model: TSModel, *, alpha: float, phi: ArrayLike,
     """The paper's Theorem 3: a local design with the largest ellipse ``x'H^{-1}x <= 1``.
 
     Poses eq-theo-suff on the vertices of ``D_p = {|v| <= phi, sum v = 0}`` with margin
-    ``eps`` (``M <= -eps I``, ``T_i >= eps I``), eq-omega1, eq-qii, eq-qij, eq-xiuq and eq-lyapqf as
-    ``<= 0``, ``H`` symmetric, and maximises ``log det H`` (Clarabel by default), through the package's one
+    ``eps`` (``M <= -eps I``, ``T_i >= eps I``), eq-omega1, eq-qii, eq-qij, eq-xiuq and
+    eq-lyapqf, which the theorem states as ``<= 0``, with the margin
+    ``NONSTRICT_MARGIN = 1e-7`` on their diagonals (so that the solver's point, which misses
+    a constraint by its tolerance, still satisfies them as stated), ``H`` symmetric, and
+    maximises ``log det H`` (Clarabel by default), through the package's one
     solve-and-certify path. Every solver exception is caught. The numbers returned are
-    certified with numpy: every block of every family is re-evaluated
-    (:func:`tsfuzzy.certificates.evaluate_local_blocks`), and the design is ``feasible`` only if the largest
-    eigenvalue over eq-theo-suff is ``< 0``, that over every other family is ``<= tol``,
-    ``H > 0`` and ``R`` is invertible.
+    certified with numpy: every block of every family is re-evaluated as the theorem
+    states it (:func:`tsfuzzy.certificates.evaluate_local_blocks`), and the design is
+    ``feasible`` only if the largest eigenvalue over eq-theo-suff is ``< 0``, that over
+    every other family is ``<= tol``, ``H > 0`` and ``R`` is invertible; a family whose
+    largest eigenvalue is ``<= 0`` holds as stated (``family_margins``), one in
+    ``(0, tol]`` only within the tolerance, which
+    :func:`tsfuzzy.attraction.region_of_attraction` says.
 
     Parameters
     ----------

@@ -82,7 +82,7 @@ from ..specs import with_specs
 from .cache import CacheInfo, LRUCache
 from .clarabel import EARLY_STOP_RES, STOPPED_EARLY, early_stop_rule, run_clarabel
 from .direct import DIRECT_MIN_ENTRIES, bounded_form, normalised, solve_bounded
-from .formulation import Formulation
+from .formulation import NONSTRICT_MARGIN, Formulation
 from .normalise import to_normalised
 from .options import (
     CLARABEL,
@@ -555,6 +555,8 @@ def pose(condition: Method | Coefficients, sizes: tuple[int, int, int] | None = 
     r, n, m = sizes
     form = Formulation(method, r, n, m, data, method.parameters, structure,
                        objective=method.objective, eps=eps,
+                       nonstrict_margin=(NONSTRICT_MARGIN if method.objective == "logdet"
+                                         else 0.0),
                        svec=method.objective == "bounded" and options.solver == CLARABEL,
                        cache=cache, scale_corners=method.scale_corners,
                        pattern_only=method.pattern_only)

@@ -168,6 +168,12 @@ class CvxpyProblem:
                                else tw - 0.5 * (G + G.T) >> 0)
                 elif fam in strict:
                     out.append(0.5 * (G + G.T) << -self.form.eps * np.eye(s))
+                elif self.form.nonstrict_margin > 0:
+                    S = 0.5 * (G + G.T)
+                    alive = [not (S[i, i].is_constant() and float(S[i, i].value) == 0.0)
+                             for i in range(s)]
+                    out.append(S << -self.form.nonstrict_margin * np.diag(
+                        np.asarray(alive, dtype=float)))
                 else:
                     out.append(0.5 * (G + G.T) << 0)
         return out

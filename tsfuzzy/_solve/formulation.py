@@ -20,6 +20,13 @@ import numpy as np
 from .. import methods as _methods
 from .._coefficients import group_variables, np_bmat
 
+#: The margin the log det form poses its non-strict families with: each block
+#: ``<= -NONSTRICT_MARGIN I`` on the diagonal entries that depend on a variable or hold a
+#: constant (a structurally zero one is left at 0), so that the solver's point, which
+#: misses a constraint by its tolerance, still satisfies the block as written
+#: (``<= 0``) and the certificate proves it; the certificate reads the blocks as written.
+NONSTRICT_MARGIN = 1e-7
+
 
 @dataclass(frozen=True, eq=False)
 class Formulation:
@@ -41,6 +48,7 @@ class Formulation:
     structure: tuple
     objective: str = "bounded"      # or "logdet"
     eps: float = 0.0                # margin of the strict families in the log det form
+    nonstrict_margin: float = 0.0   # margin of the non-strict ones (NONSTRICT_MARGIN)
     svec: bool = False              # symmetric variables by their upper triangle
     cache: bool = True
     #: families whose blocks are posed as ``D G D`` with ``D = diag(I, 1 / sqrt(-c))``,
@@ -58,7 +66,7 @@ class Formulation:
     def key(self) -> tuple:
         """The cache key: everything but the parameter values."""
         return (self.method.name, self.r, self.n, self.m, self.objective, self.eps,
-                self.svec, self.parameters, self.scale_corners) + self.structure
+                self.nonstrict_margin, self.svec, self.parameters, self.scale_corners) + self.structure
 
 
 @functools.lru_cache(maxsize=32)

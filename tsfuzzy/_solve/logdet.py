@@ -380,7 +380,11 @@ class LogDet:
         # s = -(D G D) - eps I  in svec:  A x + s = b  with  A = svec(D G_j D), b = -...
         A_blocks = sparse.csr_matrix(H.multiply(ws[:, None]))
         A_blocks = sparse.hstack([A_blocks, sparse.csr_matrix((len(h0), self.nz + self.n))])
-        b_blocks = -ws * h0 - np.where(diag & strict, f.eps, 0.0)
+        # the margins: eps on the strict families' diagonals, the non-strict margin on
+        # the others' diagonal entries that are not structurally zero
+        alive = (np.diff(H.indptr) > 0) | (h0 != 0)
+        margin = np.where(strict, f.eps, np.where(alive, f.nonstrict_margin, 0.0))
+        b_blocks = -ws * h0 - np.where(diag, margin, 0.0)
         A = sparse.vstack([A_blocks, self.tail_A]).tocsc()
         b = np.concatenate([b_blocks, self.tail_b])
         cones = [clarabel.PSDTriangleConeT(s) for s in sizes]
