@@ -22,7 +22,7 @@ import pytest
 
 import tsfuzzy as tsf
 from tsfuzzy.paper import examples
-from tsfuzzy.plant_simulation import MODEL_CHECK_TOL, _model_check, simulate_plant
+from tsfuzzy.plant_simulation import MODEL_CHECK_TOL, check_plant_model, simulate_plant
 from tsfuzzy.plants import Plant
 
 NUMBER = r"-?\d+(?:\.\d+)?(?:e[-+]\d+)?"
@@ -149,7 +149,7 @@ def test_the_comparison_is_cheap():
     best = np.inf
     for _ in range(5):
         t0 = time.perf_counter()
-        record = _model_check(bb.plant, bb.sector.model)
+        record = check_plant_model(bb.plant, bb.sector.model)
         best = min(best, time.perf_counter() - t0)
     assert "sample of 320 points" in record and _agrees(record) < 1e-12
     assert best < 0.05  # measured: about 1 ms
@@ -160,3 +160,25 @@ def test_approximate_must_be_a_bool(well):
     for bad in ("yes", 1, None):
         with pytest.raises(TypeError, match="approximate must be True or False"):
             simulate_plant(ex.plant, d, [0.5, 0.0], (0.0, 1.0), approximate=bad)
+
+
+def test_the_ensemble_refuses_a_plant_that_is_not_its_model():
+    """simulate_batch(plant=) runs the same comparison, with the same way out."""
+    well = examples.double_well()
+    d = tsf.design_quadratic(well.sector.model)
+    x0 = 0.5 * well.initial_states
+    ok = tsf.ensemble.simulate_batch(well.sector.model, d, x0, 0.2, 0.01, box=[1.5, 1.5],
+                                     plant=well.plant)
+    assert ok.status.shape == (4,)
+    flipped = Plant.affine(lambda x: np.array([x[1], -x[0] - x[0] ** 3 - x[1] - x[1] ** 3]),
+                           lambda x: np.array([[0.0 * x[0]], [1.0 + 0.0 * x[0]]]), 2, 1,
+                           name="flipped", vectorized=True)
+    with pytest.raises(ValueError, match="'flipped' disagrees with the model at x = "):
+        tsf.ensemble.simulate_batch(well.sector.model, d, x0, 0.2, 0.01, box=[1.5, 1.5],
+                                    plant=flipped)
+    res = tsf.ensemble.simulate_batch(well.sector.model, d, x0, 0.2, 0.01, box=[1.5, 1.5],
+                                      plant=flipped, approximate=True)
+    assert res.status.shape == (4,)
+    with pytest.raises(TypeError, match="approximate"):
+        tsf.ensemble.simulate_batch(well.sector.model, d, x0, 0.2, 0.01, plant=well.plant,
+                                    approximate="yes")

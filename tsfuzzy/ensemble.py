@@ -44,6 +44,7 @@ from numpy.typing import ArrayLike
 from . import _validation
 from ._validation import positive_scalar, real_array
 from .models import TSModel
+from .plant_simulation import check_plant_model
 from .plants import Plant
 from .results import Design
 from .simulation import COND_MAX, Gains
@@ -243,7 +244,8 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
                    dt: float, *, membership: Callable | None = None,
                    gradient: Callable | None = None, box: ArrayLike | None = None,
                    band: float = 0.02, converged: float = 1e-9, store_every: int = 0,
-                   cond_max: float = COND_MAX, plant: Plant | None = None) -> EnsembleResult:
+                   cond_max: float = COND_MAX, plant: Plant | None = None,
+                   approximate: bool = False) -> EnsembleResult:
     """Integrate the closed loop of eq. closed_loop_new from many initial states at once.
 
     Classical fourth-order Runge-Kutta with the fixed step ``dt`` on the state and on
@@ -297,7 +299,13 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
         on the batch at every stage and checked there, else evaluated state by state
         (correct, but slow). The model's own memberships and gradients (the defaults)
         are compared with their pointwise evaluation the first time only, as are a
-        sector model's premises: with them the batch is fastest.
+        sector model's premises: with them the batch is fastest. The plant is first
+        compared with the model on a sample of its region
+        (:func:`tsfuzzy.plant_simulation.check_plant_model`) and refused if they
+        disagree, unless ``approximate`` is True.
+    approximate : bool, optional
+        The model is an approximation of ``plant`` (not an exact model of it): skip the
+        comparison, as :func:`tsfuzzy.plant_simulation.simulate_plant` does.
 
     Returns
     -------
@@ -307,9 +315,9 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
     ------
     ValueError
         If ``x0`` has the wrong shape or lies outside the box, a scalar is not > 0,
-        the vectorised callables disagree with the model's pointwise functions, or a
+        the vectorised callables disagree with the model's pointwise functions, a
         plant declared ``vectorized`` does not broadcast over states (the message
-        names ``vectorized``).
+        names ``vectorized``), or the plant disagrees with the model on its region.
     TypeError
         If ``model`` is not a :class:`tsfuzzy.TSModel` or ``gains`` not a Design/Gains.
 
@@ -349,6 +357,8 @@ def simulate_batch(model: TSModel, gains: Design | Gains, x0: ArrayLike, t_final
                              "takes any plant, one initial state at a time")
         if plant.vectorized:  # once: its batched evaluations against the pointwise ones
             plant.affine_terms_many(X0, check=True)
+        if not _validation.boolean("approximate", approximate) and model.region is not None:
+            check_plant_model(plant, model)
 
     def f(X):
         return _field(A, B, K, L, has_l, membership, gradient, X, cond_max, plant)
@@ -669,7 +679,8 @@ class Basin:
 def basin(model: TSModel, gains: Design | Gains, xbar: ArrayLike, resolution: int,
           t_final: float, dt: float, *, membership: Callable | None = None,
           gradient: Callable | None = None, converged: float = 1e-6,
-          cond_max: float = COND_MAX, plant: Plant | None = None) -> Basin:
+          cond_max: float = COND_MAX, plant: Plant | None = None,
+          approximate: bool = False) -> Basin:
     """The true domain of attraction inside the box ``|x_k| <= xbar_k``, for ``n = 2``.
 
     Simulates (:func:`simulate_batch`) the closed loop from every node of a
@@ -702,6 +713,8 @@ def basin(model: TSModel, gains: Design | Gains, xbar: ArrayLike, resolution: in
     plant : Plant, optional
         As in :func:`simulate_batch`: the true domain of attraction of the law on the
         plant, not on the model.
+    approximate : bool, optional
+        As in :func:`simulate_batch`.
 
     Returns
     -------
@@ -743,7 +756,7 @@ def basin(model: TSModel, gains: Design | Gains, xbar: ArrayLike, resolution: in
     pts = np.column_stack([X1.ravel(), X2.ravel()])
     out = simulate_batch(model, gains, pts, t_final, dt, membership=membership,
                          gradient=gradient, box=xbar, converged=converged,
-                         cond_max=cond_max, plant=plant)
+                         cond_max=cond_max, plant=plant, approximate=approximate)
     status = out.status.reshape(res, res)
     dec = out.decided_at.reshape(res, res)
     mask = status == 1

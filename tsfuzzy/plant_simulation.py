@@ -40,7 +40,8 @@ from .models import TSModel, blend, check_model
 from .plants import Plant, check_plant
 from .simulation import AlgebraicLoopError, loop_system, solve_loop
 
-__all__ = ["DET_MIN", "MODEL_CHECK_TOL", "PlantSimulation", "simulate_plant"]
+__all__ = ["DET_MIN", "MODEL_CHECK_TOL", "PlantSimulation", "check_plant_model",
+           "simulate_plant"]
 
 #: The integration stops when ``|det(I_r - G C)|`` falls below this (the law is not
 #: defined where the loop matrix is singular).
@@ -148,12 +149,41 @@ def _plant_fields(plant: Plant, X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return out.reshape(N, q, plant.n)
 
 
-def _model_check(plant: Plant, model: TSModel) -> str:
-    """Compare the plant's field with the model's dynamics on a sample of its region.
+def check_plant_model(plant: Plant, model: TSModel) -> str:
+    """Compare a plant's field with a TS model's dynamics on a sample of the model's region.
 
-    Returns the record's words; raises ``ValueError`` naming the worst point if the
-    largest relative disagreement exceeds :data:`MODEL_CHECK_TOL`.
+    The plant's ``f(x, u)`` against ``A(h(x)) x + B(h(x)) u`` at a grid of the region and
+    seeded random points, with the inputs ``0`` and ``+-s_j e_j`` (``s_j`` of the plant's
+    size). A sample: evidence that the model is the plant, not a proof
+    (:mod:`tsfuzzy.equations` proves the identity of a sector model with its plant).
+
+    Parameters
+    ----------
+    plant : Plant
+    model : TSModel
+        With memberships and a ``region``; ``n`` and ``m`` those of the plant.
+
+    Returns
+    -------
+    str
+        What was compared and the largest relative disagreement found.
+
+    Raises
+    ------
+    ValueError
+        If the largest relative disagreement exceeds :data:`MODEL_CHECK_TOL`, naming the
+        worst point, the input and both fields; or if the model states no region.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> from tsfuzzy.paper import examples
+    >>> well = examples.double_well()
+    >>> tsf.plant_simulation.check_plant_model(well.plant, well.sector.model)[:40]
+    'the model agrees with the plant on a sam'
     """
+    if model.region is None:
+        raise ValueError("model states no region: the plant cannot be compared with it")
     X = _check_sample(model.region)
     try:
         H = model.memberships_many(X)                               # (N, r)
@@ -460,7 +490,7 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
         model_check = ("no region: not checked (the model states no region on which "
                        "to compare it with the plant)")
     else:
-        model_check = _model_check(plant, model)
+        model_check = check_plant_model(plant, model)
     lower, upper, bounds_from = _design_bounds(design, model.r)
     if phi is not None:
         phi = _validation.bound_vector("phi", phi, model.r, nonnegative=True)
