@@ -109,7 +109,8 @@ def test_a_quadratic_design_assumes_no_bound(pendulum):
 def test_the_batch_on_the_plant_agrees_with_simulate_plant(pendulum, theorem2):
     x0 = pendulum.initial_states
     batch = tsf.ensemble.simulate_batch(pendulum.approximation, theorem2, x0, t_final=0.5,
-                                        dt=0.001, plant=pendulum.plant, store_every=500)
+                                        dt=0.001, plant=pendulum.plant, store_every=500,
+                                        approximate=True)
     for k, x in enumerate(x0):
         one = simulate_plant(pendulum.plant, theorem2, x, (0.0, 0.5), t_eval=[0.5],
                              approximate=True)

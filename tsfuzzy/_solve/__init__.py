@@ -255,9 +255,33 @@ def solve_and_certify(form: Formulation, options: SolveOptions, *, margin_tol: f
         out.solve_time += first.solve_time
     else:
         out = _outcome(form, first, options, margin_tol=margin_tol, tol=tol, prob=prob)
-    return _refine(out, lambda opts: _outcome(
-        form, prob.solve(form.data, opts, early_stop=None), opts, margin_tol=margin_tol,
-        tol=tol, prob=prob), options)
+    def again(opts: SolveOptions) -> Outcome:
+        return _outcome(form, prob.solve(form.data, opts, early_stop=None), opts,
+                        margin_tol=margin_tol, tol=tol, prob=prob)
+
+    return _shorter_steps(_refine(out, again, options), again, options)
+
+
+def _shorter_steps(out: Outcome, again: Any, options: SolveOptions) -> Outcome:
+    """``out``, or the first solve with a shorter step (:meth:`SolveOptions.shorter_steps`,
+    the log det form) that does not end ``solver_error`` when ``out`` did, unless that
+    one is not feasible where ``out`` was; ``solve_time`` is the sum of every run."""
+    if out.status != "solver_error":
+        return out
+    spent = out.solve_time
+    for opts in options.shorter_steps():
+        second = again(opts)
+        spent += second.solve_time
+        if second.status == "solver_error" or (out.feasible and not second.feasible):
+            continue
+        step = dict(opts.settings)["max_step_fraction"]
+        note = (f"solved again with Clarabel's max_step_fraction = {step:g} (the first "
+                f"solve ended solver_error)")
+        second.message = f"{second.message}; {note}" if second.message else note
+        second.solve_time = spent
+        return second
+    out.solve_time = spent
+    return out
 
 
 def _refine(out: Outcome, again: Any, options: SolveOptions) -> Outcome:

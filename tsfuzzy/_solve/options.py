@@ -83,6 +83,11 @@ EARLY_STOP = 0.1
 #: ``optimal_inaccurate``: the status decides nothing) and the checks run again. The first
 #: answer stands if the second decides nothing either.
 REFINE: dict[str, float] = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12}
+#: Clarabel's ``max_step_fraction`` for the log det form solved again after a run that
+#: ended ``solver_error`` (its point, when certified feasible, can be far from the
+#: optimum: on the double well's sector model log det H 1.58 instead of 1.62), tried in
+#: turn below the caller's value until a run ends otherwise.
+SHORTER_STEPS: tuple[float, ...] = (0.8, 0.7, 0.6)
 #: The settings of SCS 3 (``scs.SCS(data, cone, **settings)``), and the two that cvxpy
 #: translates (``eps``, ``use_indirect``). ``tests/test_solve_options.py`` asks SCS to
 #: accept each of them.
@@ -242,6 +247,24 @@ class SolveOptions:
         settings.update(tighter)
         return SolveOptions(self.solver, tuple(settings.items()), None, self.path,
                             self.objective)
+
+
+    def shorter_steps(self) -> list[SolveOptions]:
+        """The options of the solves of the log det form after a ``solver_error``:
+        Clarabel's ``max_step_fraction`` at each value of :data:`SHORTER_STEPS` below
+        the current one (none for another solver or the bounded form)."""
+        if self.solver != CLARABEL or self.objective != "logdet":
+            return []
+        settings = dict(self.settings)
+        now = float(settings.get("max_step_fraction", 0.99))
+        out = []
+        for step in SHORTER_STEPS:
+            if step < now:
+                out.append(SolveOptions(self.solver, tuple({**settings,
+                                                            "max_step_fraction": step
+                                                            }.items()),
+                                        self.early_stop, self.path, self.objective))
+        return out
 
 
 @functools.lru_cache(maxsize=2)
