@@ -159,7 +159,7 @@ def test_bounds_that_do_not_hold_are_refused_naming_premise_sub_box_and_excess()
         eqs.sector_model([1.0, 1.0, 0.5, 1.0], bounds=[(0.9, 0.999), None])
     sm = eqs.sector_model([1.0, 1.0, 0.5, 1.0], bounds=[(0.95, 1.0), (0.0, 1.0)])
     assert all(how.startswith("given, proven") for how in sm.provenance)
-    with pytest.raises(ValueError, match=r"bounds\[1\] must be a pair"):
+    with pytest.raises(ValueError, match=r"bounds\[1\] must have a_j < b_j"):
         eqs.sector_model([1.0, 1.0, 0.5, 1.0], bounds=[None, (1.0, 0.0)])
 
 

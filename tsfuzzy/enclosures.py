@@ -2,7 +2,7 @@
 
 A premise ``z_j(x)`` of a sector model, or an entry of a membership gradient, is a SymPy
 expression of the states. :class:`IntervalFunction` compiles it, and its exact gradient
-(:func:`sympy.diff`), for **interval arithmetic**: every operation returns an interval
+(``sympy.diff``), for **interval arithmetic**: every operation returns an interval
 that contains every value the operation can take on its input intervals, so the result
 contains the function's range on the box. The arithmetic is rigorous under the
 IEEE 754 standard alone:
@@ -17,7 +17,7 @@ IEEE 754 standard alone:
 * numbers of the expression (SymPy ``Integer``, ``Rational``, ``Float``, ``pi``) enter as
   the smallest float interval that holds their exact value.
 
-``sinc`` (``sin x / x``, 1 at 0, :func:`sympy.sinc`) and its derivatives are primitives
+``sinc`` (``sin x / x``, 1 at 0, ``sympy.sinc``) and its derivatives are primitives
 defined on the whole line, so a removable singularity needs no special care: write
 ``sympy.sinc(x)`` for ``sin(x)/x``. Its ``k``-th derivative is
 ``int_0^1 t^k cos^(k)(t x) dt``, so ``|sinc^(k)| <= 1 / (k + 1)`` everywhere, which
@@ -110,6 +110,18 @@ def _sum(a: float, b: float) -> tuple[float, float]:
     return s, s
 
 
+def _product_error(a: float, b: float, p: float) -> float:
+    """``a b - p`` exactly, for ``p = fl(a b)`` (Dekker's product with Veltkamp's
+    splitting; exact in round to nearest without overflow or underflow)."""
+    t = _SPLIT * a
+    ah = t - (t - a)
+    al = a - ah
+    t = _SPLIT * b
+    bh = t - (t - b)
+    bl = b - bh
+    return ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
 def _prod(a: float, b: float) -> tuple[float, float]:
     """``a * b`` rounded down and up (Dekker's error-free product where it is safe, one
     ulp outward on both sides otherwise)."""
@@ -120,13 +132,7 @@ def _prod(a: float, b: float) -> tuple[float, float]:
         return 0.0, 0.0
     if not (_SAFE_LO < abs(p) < _SAFE_HI and abs(a) < _SAFE_HI and abs(b) < _SAFE_HI):
         return _down(p), _up(p)
-    t = _SPLIT * a
-    ah = t - (t - a)
-    al = a - ah
-    t = _SPLIT * b
-    bh = t - (t - b)
-    bl = b - bh
-    err = ((ah * bh - p) + ah * bl + al * bh) + al * bl  # a b = p + err exactly
+    err = _product_error(a, b, p)  # a b = p + err exactly
     if err > 0:
         return p, _up(p)
     if err < 0:
@@ -281,13 +287,7 @@ def _quotient(a: float, b: float) -> tuple[float, float]:
             or not (_SAFE_LO < abs(b) < _SAFE_HI):
         return _down(q), _up(q)
     p = q * b
-    t = _SPLIT * q
-    qh = t - (t - q)
-    ql = q - qh
-    t = _SPLIT * b
-    bh = t - (t - b)
-    bl = b - bh
-    err = ((qh * bh - p) + qh * bl + ql * bh) + ql * bl  # q b = p + err exactly
+    err = _product_error(q, b, p)  # q b = p + err exactly
     residual = (p - a) + err  # the sign of q b - a
     if residual == 0:
         return q, q
@@ -400,7 +400,7 @@ def _log(x: Interval) -> Interval:
 class SincDerivative(sp.Function):
     """``SincDerivative(k, x)``: the ``k``-th derivative of ``sinc x = sin x / x`` (1 at 0).
 
-    :func:`sympy.sinc` differentiates to ``cos(x)/x - sin(x)/x**2``, which is not defined
+    ``sympy.sinc`` differentiates to ``cos(x)/x - sin(x)/x**2``, which is not defined
     at 0; :func:`tsfuzzy.equations.plant_equations` writes ``sinc`` as
     ``SincDerivative(0, x)``, whose derivatives are defined on the whole line.
 

@@ -7,7 +7,7 @@ where it is known separately, the field ``f(x, u)`` itself. From that one source
 package derives
 
 * the plant's numeric functions, vectorised over states (:meth:`PlantEquations.plant`);
-* the premises' exact gradients, by differentiation (:func:`sympy.diff`), not finite
+* the premises' exact gradients, by differentiation (``sympy.diff``), not finite
   differences;
 * a symbolic proof that ``A(z(x)) x + B(z(x)) u`` is the field written
   (:attr:`PlantEquations.identity`): SymPy simplifies their difference to 0, row by row.
@@ -17,7 +17,7 @@ package derives
   (:meth:`PlantEquations.sector_model`), by interval arithmetic with branch and bound
   (:mod:`tsfuzzy.enclosures`).
 
-A removable singularity is written with :func:`sympy.sinc` (``sin x / x``, 1 at 0): the
+A removable singularity is written with ``sympy.sinc`` (``sin x / x``, 1 at 0): the
 package replaces it by :class:`~tsfuzzy.enclosures.SincDerivative`, whose derivatives
 are defined on the whole line, and evaluates it by a series near 0.
 
@@ -64,7 +64,7 @@ from .enclosures import (
     sinc_derivative_numpy,
 )
 from .plants import Plant
-from .sector import SectorModel, assemble_sector_model
+from .sector import SectorModel, assemble_sector_model, given_bounds
 
 __all__ = ["PlantEquations", "plant_equations"]
 
@@ -230,7 +230,7 @@ class PlantEquations:
         """The plant's numeric functions: a vectorised :class:`~tsfuzzy.plants.Plant`.
 
         Input-affine fields (every row affine in the inputs, checked symbolically) give
-        :meth:`Plant.affine` with ``f(x)`` the field at ``u = 0`` and ``g(x) = df/du``;
+        :meth:`tsfuzzy.plants.Plant.affine` with ``f(x)`` the field at ``u = 0`` and ``g(x) = df/du``;
         others a general :class:`Plant`.
 
         Returns
@@ -320,7 +320,7 @@ class PlantEquations:
             raise ValueError(f"region must hold the origin in its interior (the equilibrium "
                              f"x = 0 of A(z) x): in {self.states[k]} it is "
                              f"[{lo[k]:g}, {hi[k]:g}]")
-        given = _given(bounds, p)
+        given = given_bounds(bounds, p)
         bnds = np.empty((p, 2))
         provenance = []
         for j, z in enumerate(self.premises):
@@ -402,25 +402,6 @@ class PlantEquations:
                  f"within {100 * worst:.2g} % of the width of the range attained at sample "
                  f"points on each side")
         return zeta, words
-
-
-def _given(bounds: Any, p: int) -> list:
-    if bounds is None:
-        return [None] * p
-    if not isinstance(bounds, (list, tuple)) or len(bounds) != p:
-        raise ValueError(f"bounds must be None or hold one entry per premise ({p}): a pair "
-                         f"(a_j, b_j) or None")
-    out = []
-    for j, pair in enumerate(bounds):
-        if pair is None:
-            out.append(None)
-            continue
-        arr = real_array(f"bounds[{j}]", pair)
-        if arr.shape != (2,) or not arr[0] < arr[1]:
-            raise ValueError(f"bounds[{j}] must be a pair (a_j, b_j) with a_j < b_j, got "
-                             f"{pair!r}")
-        out.append((float(arr[0]), float(arr[1])))
-    return out
 
 
 def _affine_coefficients(M: sp.Matrix, zs: tuple) -> np.ndarray:

@@ -34,7 +34,7 @@ from .gradients import check_gradient
 from .models import TSModel
 
 __all__ = ["DEFAULT_MARGIN", "IDENTITY_UNCHECKED", "SectorModel", "assemble_sector_model",
-           "sector_model"]
+           "given_bounds", "sector_model"]
 
 #: Default relative margin by which sampled bounds are widened on each side (a share of
 #: the sampled range).
@@ -564,7 +564,7 @@ def sector_model(A_of_z: Callable[[np.ndarray], ArrayLike] | ArrayLike,
     if resolution is None:
         resolution = max(3, int(_SAMPLE_POINTS ** (1.0 / n)) // 2 * 2 + 1)
     resolution = _validation.integer("resolution", resolution, 2)
-    given = _given_bounds(bounds, p)
+    given = given_bounds(bounds, p)
 
     # the coefficients first from arrays (shapes known); callables need the bounds
     A_arr = None if callable(A_of_z) else _coefficients("A_of_z", A_of_z, p, n, n)
@@ -717,7 +717,29 @@ def _nonnegative(name: str, value: Any) -> float:
     return value
 
 
-def _given_bounds(bounds: Any, p: int) -> list:
+def given_bounds(bounds: Any, p: int) -> list:
+    """The bounds a user gives for ``p`` premises, checked: a pair or None for each.
+
+    Parameters
+    ----------
+    bounds : list of p pairs or None, or None
+    p : int
+
+    Returns
+    -------
+    list of p (float, float) or None
+
+    Raises
+    ------
+    ValueError
+        If ``bounds`` does not hold ``p`` entries, or a pair is not ``a_j < b_j``.
+
+    Examples
+    --------
+    >>> from tsfuzzy.sector import given_bounds
+    >>> given_bounds([(0, 2.25), None], 2)
+    [(0.0, 2.25), None]
+    """
     if bounds is None:
         return [None] * p
     if not isinstance(bounds, (list, tuple, np.ndarray)) or len(bounds) != p:

@@ -15,13 +15,14 @@
 * :func:`ball_and_beam` -- a ball and beam (4 states, 2 premises) with its exact
   four-rule sector model.
 
-The three plants are written once, as equations (:mod:`tsfuzzy.equations`): their
-numeric functions, the premises' gradients, the identity of the model with the plant and
-the proven bounds of the premises and of ``zeta`` all come from those equations.
 * :func:`random_spd` -- random symmetric positive definite matrices, for the chapters'
   numerical checks of the proofs (chapters 2 and 3).
 * :func:`random_model` -- the seeded random TS models of the study of chapter 9 (beyond
   the paper: how often the derivative term of the control law helps).
+
+The three plants are written once, as equations (:mod:`tsfuzzy.equations`): their
+numeric functions, the premises' gradients, the identity of the model with the plant and
+the proven bounds of the premises and of ``zeta`` all come from those equations.
 """
 
 from __future__ import annotations
@@ -330,7 +331,7 @@ def _exact(value: float) -> sp.Rational:
 
 
 def pendulum_equations() -> PlantEquations:
-    """The pendulum's equations and its sector split, in SymPy (:data:`PENDULUM`).
+    """The pendulum's equations and its sector split, in SymPy (the constants ``PENDULUM``).
 
     ``x1dot = x2``, ``x2dot = (g sin x1 - a m l x2^2 sin(2 x1) / 2 - a cos(x1) u) /
     (4l/3 - a m l cos^2 x1)``, written ``x2dot = z1 x1 + z2 u`` with
