@@ -103,7 +103,7 @@ def _tightness(sm, eqs) -> list[dict]:
                                                strict=True)):
         X = tsf._boxes.grid(lo, hi, 11)
         Z = sm.premise_values(X)[:, j]
-        rows.append({"what": f"z{j + 1} = {eqs.premises[j]}", "enclosure": [a, b],
+        rows.append({"what": f"z{j + 1} = {tsf.enclosures.written(eqs.premises[j])}", "enclosure": [a, b],
                      "true": [ta, tb], "sampled": [float(Z.min()), float(Z.max())],
                      "excess": ((ta - a) + (b - tb)) / (tb - ta)})
     grads = eqs.membership_gradients(sm.bounds)

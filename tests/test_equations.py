@@ -153,7 +153,7 @@ def test_bounds_that_do_not_hold_are_refused_naming_premise_sub_box_and_excess()
     eqs = teq.plant_equations([r, rd, th, thd], [u], {a: sp.sinc(th), b: thd ** 2},
                               A=[[0, 1, 0, 0], [b, 0, -a, 0], [0, 0, 0, 1], [0, 0, 0, 0]],
                               B=[[0], [0], [0], [1]])
-    with pytest.raises(ValueError, match=r"premises\[0\] \(a\) = SincDerivative\(0, theta\) "
+    with pytest.raises(ValueError, match=r"premises\[0\] \(a\) = sinc\(theta\) "
                                          r"exceeds its upper bound 0.999 at x = .* by 0.001"
                                          r"\), on the sub-box theta in \["):
         eqs.sector_model([1.0, 1.0, 0.5, 1.0], bounds=[(0.9, 0.999), None])

@@ -70,6 +70,7 @@ __all__ = [
     "enclose_range",
     "prove_bounds",
     "sinc_derivative_numpy",
+    "written",
 ]
 
 #: Default tightness: branch and bound stops when the enclosure exceeds the sampled range
@@ -438,6 +439,32 @@ class SincDerivative(sp.Function):
 
     def _eval_rewrite_as_sin(self, k: Any, x: Any, **kwargs: Any) -> sp.Expr:
         return sp.diff(sp.sin(x) / x, x, int(k)) if k else sp.sin(x) / x
+
+
+def written(expr: Any) -> sp.Expr:
+    """``expr`` as a user writes it: ``SincDerivative(0, a)`` as ``sinc(a)``, a higher
+    one as the derivative of ``sinc(a)`` (for messages and tables).
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from tsfuzzy.enclosures import SincDerivative, written
+    >>> x = sp.Symbol("x")
+    >>> written(2 * SincDerivative(0, x) + SincDerivative(1, x))
+    2*sinc(x) + Derivative(sinc(x), x)
+    """
+    expr = sp.sympify(expr)
+    return expr.replace(
+        SincDerivative,
+        lambda k, a: sp.sinc(a) if k == 0 else sp.Derivative(sp.sinc(a), (a, int(k))))
 
 
 def _series_coefficients(k: int, degree: int = 24) -> list[tuple[int, Fraction]]:
@@ -871,7 +898,7 @@ class _Search:
         rel = [(X[i].width / self.width0[i], i) for i in fn.active]
         share, i = max(rel)
         if share < _TINY_SHARE:
-            raise NotDefinedError(f"{self.name} = {fn.expr} has no finite enclosure on the "
+            raise NotDefinedError(f"{self.name} = {written(fn.expr)} has no finite enclosure on the "
                                   f"sub-box {_box_words(fn, X)}: it is not defined (or not "
                                   f"bounded) there; write sin(x)/x as sympy.sinc(x)")
         mid = 0.5 * (X[i].lo + X[i].hi)
@@ -964,7 +991,8 @@ def enclose_range(fn: IntervalFunction, lo: ArrayLike, hi: ArrayLike, *,
     inner_hi, inner_lo = top.best, -bottom.best
     width = inner_hi - inner_lo
     if not (math.isfinite(upper) and math.isfinite(lower) and math.isfinite(width)):
-        raise NotDefinedError(f"{name} = {fn.expr} has no finite enclosure on the box within "
+        raise NotDefinedError(f"{name} = {written(fn.expr)} has no finite enclosure on the box "
+                              f"within "
                               f"{max_boxes} boxes")
     tight = max(upper - inner_hi, inner_lo - lower) / width if width > 0 else 0.0
     return Range(lower, upper, inner_lo, inner_hi, top.count + bottom.count, tight,
@@ -1021,13 +1049,13 @@ def prove_bounds(fn: IntervalFunction, lo: ArrayLike, hi: ArrayLike, a: float, b
             if s.best > bound:
                 at = s.best_at
                 value = sign * s.best
-                raise ValueError(f"{name} = {fn.expr} exceeds its {word} bound "
+                raise ValueError(f"{name} = {written(fn.expr)} exceeds its {word} bound "
                                  f"{sign * bound:g} at x = {np.round(at, 6).tolist()} "
                                  f"(value {value:.6g}, by {s.best - bound:.3g}), on the "
                                  f"sub-box {_box_words(fn, s.best_box)}")
             if s.count >= max_boxes:
                 X = s.heap[0][2]
-                raise ValueError(f"{name} = {fn.expr}: its {word} bound {sign * bound:g} "
+                raise ValueError(f"{name} = {written(fn.expr)}: its {word} bound {sign * bound:g} "
                                  f"could not be proven within {max_boxes} boxes (the "
                                  f"enclosure reaches {sign * s.top:.6g} on the sub-box "
                                  f"{_box_words(fn, X)}); give a looser bound or leave it "

@@ -62,6 +62,7 @@ from .enclosures import (
     enclose_range,
     prove_bounds,
     sinc_derivative_numpy,
+    written,
 )
 from .plants import Plant
 from .sector import SectorModel, assemble_sector_model, given_bounds
@@ -341,7 +342,7 @@ class PlantEquations:
                     from None
             width = rng.inner_upper - rng.inner_lower
             if not width > 1e-12 * max(1.0, abs(rng.inner_lower), abs(rng.inner_upper)):
-                raise ValueError(f"{label} = {z} is constant on the region (it is "
+                raise ValueError(f"{label} = {written(z)} is constant on the region (it is "
                                  f"{rng.inner_lower:.6g}): it is not a premise; fold it into "
                                  f"the constant coefficients")
             bnds[j] = rng.lower, rng.upper
