@@ -18,6 +18,14 @@ Three measurements:
 * **A model in another time unit.** The quadratic PDC on random models with A and B
   times 2^k (k from -40 to 40, step 5): the verdicts that change (target 0).
 
+Beside the outcomes, the time of each design beyond Clarabel's own (its wall time less
+``Design.solve_time``: posing the data, the numpy checks and the recovery of the gains,
+so an upper bound of the certificate's cost), over the designs whose Clarabel time is
+below 5 ms, by verdict; targets (issue 39): at most 2 ms for a design that ends feasible
+or infeasible, at most 15 ms for one that ends otherwise (medians, 90th percentiles
+and the largest, which include the first design of each problem structure: it compiles
+the problem).
+
 Run:  .venv/bin/python benchmarks/verdicts.py
 """
 
@@ -63,15 +71,25 @@ def outcomes() -> dict:
     rng = np.random.default_rng(20261224)
     counts = {m: Counter() for m in ("quadratic", *FUZZY)}
     refined = Counter()
+    beyond: dict[str, list[float]] = {v: [] for v in DESIGN_VERDICTS}
     t0 = time.perf_counter()
+
+    def timed(fn, *args, **kw):
+        t = time.perf_counter()
+        d = fn(*args, **kw)
+        wall = time.perf_counter() - t
+        if d.solve_time < 5e-3:
+            beyond[d.verdict].append(1e3 * (wall - d.solve_time))
+        return d
+
     for model in models(rng):
-        d = tsf.design_quadratic(model)
+        d = timed(tsf.design_quadratic, model)
         counts["quadratic"][d.verdict] += 1
         refined["quadratic"] += REFINED in d.message
         for alpha in ALPHAS:
             for phi in PHIS:
                 for m in FUZZY:
-                    d = tsf.designs.design_method(m, model, alpha=alpha, phi=phi)
+                    d = timed(tsf.designs.design_method, m, model, alpha=alpha, phi=phi)
                     counts[m][d.verdict] += 1
                     refined[m] += REFINED in d.message
     total = sum((c for c in counts.values()), Counter())
@@ -81,6 +99,11 @@ def outcomes() -> dict:
             "total": {v: total[v] for v in DESIGN_VERDICTS},
             "undecided_share": total["undecided"] / n,
             "decided_by_second_solve": dict(refined),
+            "beyond_clarabel_ms": {
+                v: {"designs": len(t), "median": float(np.median(t)) if t else None,
+                    "p90": float(np.percentile(t, 90)) if t else None,
+                    "max": float(np.max(t)) if t else None} for v, t in beyond.items()},
+            "beyond_targets_ms": {"decided": 2.0, "otherwise": 15.0},
             "wall_s": time.perf_counter() - t0}
 
 
@@ -142,6 +165,14 @@ def report(res: dict) -> None:
     print(f"  all: {o['total']}; undecided {100 * o['undecided_share']:.1f} % (target <= 3 %)")
     print(f"  decided by the second solve at tightened tolerances: "
           f"{o['decided_by_second_solve']}")
+    print("  time beyond Clarabel's, designs with Clarabel below 5 ms (target: 2 ms "
+          "feasible or infeasible, 15 ms otherwise):")
+    for v, b in o["beyond_clarabel_ms"].items():
+        if b["designs"]:
+            print(f"    {v:>10}: {b['designs']} designs, median {b['median']:.2f} ms, "
+                  f"90th percentile {b['p90']:.2f} ms, largest {b['max']:.2f} ms (the "
+                  f"largest include the first design of a problem structure, which "
+                  f"compiles it)")
     p = res["planted"]
     print(f"planted systems: {p['systems']} of each kind, {p['certified']} certifications "
           f"({p['wall_s']:.0f} s): false verdicts {p['false_verdicts']} (target 0), systems "
