@@ -50,8 +50,8 @@ DET_MIN = 1e-6
 #: The largest relative disagreement between the plant's field and the model's dynamics
 #: that :func:`simulate_plant` accepts on its sample of the model's region:
 #: ``max |f(x, u) - A(h(x)) x - B(h(x)) u| / S`` over the sample, with ``S`` the largest
-#: entry of either field there. An exact model (a sector model on its region) differs
-#: from its plant by rounding, about ``1e-15`` of ``S``; a model of another plant (a
+#: entry of either field there. A model that is the plant (a sector model on its region,
+#: where its premise bounds hold) differs from its plant by rounding, about ``1e-15`` of ``S``; a model of another plant (a
 #: sign flipped, a parameter changed by a part in a thousand) by far more than this.
 MODEL_CHECK_TOL = 1e-6
 
@@ -440,8 +440,9 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
     >>> bool(res.max_abs_hdot.max() > 0), res.min_loop_det > 0
     (True, True)
 
-    The double well's sector model is exact on its region, and passes the comparison;
-    the same plant with the sign of its input flipped is refused:
+    The double well's sector model is the plant on its region (its identity with the
+    plant and its premise bounds are proven from its equations), and passes the
+    comparison; the same plant with the sign of its input flipped is refused:
 
     >>> well = examples.double_well()
     >>> d = tsf.design_quadratic(well.sector.model)

@@ -540,13 +540,12 @@ def ball_and_beam_equations() -> PlantEquations:
         name="ball and beam")
 
 
-def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0), *,
-                  vectorized: bool = True) -> PlantExample:
+def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0)) -> PlantExample:
     """A ball and beam (4 states, 2 premises) and its four-rule sector model.
 
     ``x = (r, rdot, theta, thetadot)``, ``rddot = b (r thetadot^2 - g sin theta)`` with
     ``b = 1 / (1 + J / (m R^2)) = 1 / 1.4`` (a solid ball), ``thetaddot = u``. The
-    premises ``z1 = sin(theta) / theta`` (``np.sinc``, defined at 0) and
+    premises ``z1 = sin(theta) / theta`` (``sympy.sinc``, defined at 0) and
     ``z2 = thetadot^2`` give ``A(z)`` with ``b z2`` and ``-b g z1`` in its second row,
     ``B = e4``; the plant itself on the box ``|x_k| <= half_widths_k`` where the premises
     keep to their bounds, which are proven by interval arithmetic from the equations
@@ -557,9 +556,6 @@ def ball_and_beam(half_widths: ArrayLike = (1.0, 1.0, 0.5, 1.0), *,
     ----------
     half_widths : (4,) array_like, optional
         The region (> 0).
-    vectorized : bool, optional
-        Kept for compatibility: the plant derived from the equations always broadcasts
-        over states (``Plant.affine(..., vectorized=True)``).
 
     Returns
     -------
