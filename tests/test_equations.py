@@ -9,7 +9,8 @@
 * Bad input (issue 40, item 6): a premise not defined on the region (the sub-box named),
   a region without the origin inside, a plant not affine in the premises, a bound that
   does not hold (premise, sub-box and excess named), symbols of the wrong kind.
-* The core library imports and designs without SymPy or python-flint.
+* The core library imports and designs without SymPy or python-flint (flint is loaded
+  only by the exact path and the enclosures).
 """
 
 from __future__ import annotations
@@ -181,7 +182,9 @@ def test_bad_symbols_and_shapes_are_refused():
                             B=[[0], [1]]).sector_model([1.0, 1.0])
 
 
-def test_the_core_library_needs_neither_sympy_nor_flint():
+def test_the_core_library_loads_neither_sympy_nor_flint_until_needed():
+    """SymPy is an extra; python-flint is a core dependency that only the exact path
+    (and the enclosures) import, so a design that floats decide runs without it."""
     code = ("import sys; sys.modules['sympy'] = None; sys.modules['flint'] = None\n"
             "import tsfuzzy as tsf, numpy as np\n"
             "A = np.array([[[0., 1.], [-2., -3.]], [[0., 1.], [-1., -2.]]])\n"

@@ -31,9 +31,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the core dependencies a wheel may declare (the library's packages, nothing of the book)
-CORE = {"numpy", "scipy", "cvxpy", "clarabel", "matplotlib"}
+CORE = {"numpy", "scipy", "cvxpy", "clarabel", "matplotlib", "python-flint"}
 #: packages allowed only behind an extra
-OPTIONAL = {"dask", "distributed", "cryptography", "sympy", "python-flint"}
+OPTIONAL = {"dask", "distributed", "cryptography", "sympy"}
 
 SCRIPT = r"""
 import json, sys

@@ -111,6 +111,23 @@ blocks).
   (``V_k`` exact floats, the products' rounding carried by ``Affine``): any solution of
   the blocks also solves these (a congruence by a matrix of full column rank).
 
+**Exact rational certificate** (``kind="exact"``, ``proof="exact rationals"``:
+``tsfuzzy._rational``). Where neither exact attempt above proves it, because the map is
+singular or nearly so (more decision coordinates than multiplier entries, or dependent
+equations that no algebra of ours names), and the coefficients are the system's exactly
+(``Coefficients.exact``: blocks given as their coefficients, as ``certify_lmis`` has
+them, or formed without rounding, and their power-of-two normalisation), exact
+arithmetic decides: FLINT's exact null space of the equations (each scaled to integers
+by a power of two), the solver's multipliers moved onto it with rational coefficients,
+and an exact symmetric elimination proving every moved multiplier positive
+semidefinite, a strict one nonzero, and the constant term nonnegative. That proof rests
+on nothing beyond exact arithmetic on the given floats. The designs' coefficients are
+formed in floating point (``err > 0``), so they keep the certificates above. Where the
+only multipliers are rank one along an irrational vector (``A X + X A' < 0, X > 0`` with
+``A`` unstable) no rational certificate exists, and the solution set of the equations
+meets the semidefinite cone only tangentially, so interval Newton on a factorisation
+``Z_k = v_k v_k'`` meets a singular root; those systems end *no_margin* below.
+
 **Bounded certificate** (``kind="bounded"``, with ``eps``). By weak duality for the
 bounded form (the idea of VSDP's rigorous lower bound, Jansson 2007), for any proven
 positive semidefinite ``Z_k`` and every ``x`` with ``|x_j| <= 1`` whose strict blocks are
@@ -124,7 +141,7 @@ bounds above. For homogeneous blocks (the global designs) ``x / ||x||_inf`` is i
 so: *no* ``x`` makes every strict block ``<= -eps ||x||_inf I``. A reduced bounded
 certificate holds for the original blocks with ``eps / lambda_min(V' V)``, bounded.
 
-**The verdict rule.** ``"infeasible"`` needs an exact certificate. A bounded one with
+**The verdict rule.** ``"infeasible"`` needs an exact certificate (either proof). A bounded one with
 homogeneous blocks and ``eps <= margin_tol`` gives its own verdict, ``"no_margin"``: no
 point has the margin the feasible half asks. The feasible half (:func:`accept`) asks every
 strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)``: with
@@ -153,10 +170,12 @@ given floats: that each data entry the package forms from them is one or two rou
 away from the exact product (``DATA_ROUNDINGS``), without underflow in forming it, and
 that no product formed in evaluating a design's coefficients on ``Affine`` matrices (or
 in a ``CoefficientMap``) underflows (up to three data entries multiply there, so the data
-would need entries below about ``1e-100``); and that numpy's matrix products, eigenvalues (a suggestion only) and
-Cholesky factorisation satisfy the standard error model (any order of summation, fused
-multiply-adds allowed), which Rump's and Higham's bounds presuppose. Where neither kind
-holds the verdict is "undecided", never "infeasible" or "no_margin".
+would need entries below about ``1e-100``); and that numpy's matrix products,
+eigenvalues (a suggestion only) and Cholesky factorisation satisfy the standard error model (any order of summation, fused
+multiply-adds allowed), which Rump's and Higham's bounds presuppose. The exact rational
+certificate assumes none of this: only the given floats, and FLINT's exact integer and
+rational arithmetic. Where neither kind holds the verdict is "undecided", never
+"infeasible" or "no_margin".
 """
 
 from __future__ import annotations
@@ -186,7 +205,8 @@ from ._coefficients import (
     svec_index,
     variable_layout,
 )
-from ._outcomes import FarkasCertificate
+from ._outcomes import RATIONAL, ROUNDING, FarkasCertificate
+from ._rational import rational_farkas
 from ._validation import comparable
 from .lmis import BlockLabel, VariableSpec
 
@@ -927,7 +947,8 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
                           "strict one")
     ok, numbers, why = _exact(coef, zh, redundant)
     if ok:
-        return FarkasCertificate(certified=True, blocks=nb, kind="exact", **numbers)
+        return FarkasCertificate(certified=True, blocks=nb, kind="exact",
+                                 proof=ROUNDING, **numbers)
     reduced = _reduced(coef, zh)
     if reduced is not None:
         rcoef, rzh, bases = reduced
@@ -942,7 +963,17 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
                               entry @ by_label[label] @ entry.T))
             numbers2["multipliers"] = tuple(mults)
             return FarkasCertificate(certified=True, blocks=len(bases), reduced=True,
-                                     kind="exact", **numbers2)
+                                     kind="exact", proof=ROUNDING, **numbers2)
+    # where floats cannot decide: exact rational arithmetic, for exact coefficients
+    used = _used(coef)
+    cols = np.setdiff1d(used, redundant, assume_unique=True) if redundant.size else used
+    ok3, numbers3, why3 = rational_farkas(coef, zh, cols)
+    if ok3:
+        blocks = sum(bool(np.any(Z)) for _, Z in numbers3["multipliers"])
+        return FarkasCertificate(certified=True, blocks=blocks, kind="exact",
+                                 proof=RATIONAL, **numbers3)
+    if coef.exact:
+        why = f"{why}; exact rationals: {why3}"
     homogeneous = not bool(coef.habs0.any())
     # the bounded certificate from the best of a few suggestions; a reduced one holds for
     # the original blocks with eps / lambda_min(V_k' V_k) (F <= -m I gives
@@ -968,7 +999,8 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
     numbers["eps"] = eps
     if homogeneous and eps <= margin_tol:
         return FarkasCertificate(certified=True, blocks=len(bases) if from_reduced else nb,
-                                 kind="bounded", eps=eps, reduced=from_reduced,
+                                 kind="bounded", proof=ROUNDING, eps=eps,
+                                 reduced=from_reduced,
                                  dependencies=numbers.get("dependencies", 0),
                                  multipliers=mults)
     if np.isfinite(eps):

@@ -629,6 +629,12 @@ class Coefficients:
     shifts : (N,) ndarray of int
         The power of two each row's entries were divided by (:meth:`scaled`, the
         normalisation of ``tsfuzzy._solve.normalise``); zero for blocks as given.
+    exact : bool
+        Whether ``H`` and ``h0`` are the system's coefficients exactly (``err`` is then
+        a bound that is not needed): tensors given as the system whose symmetric part
+        needs no rounding (``c_ij == c_ji`` and nothing below the normal range; with
+        ``bounds``, only where every depth is 0), or their exact power-of-two scaling (:meth:`scaled`). The exact rational
+        certificate (``tsfuzzy._rational``) needs it.
     """
 
     def __init__(self, tensors: list[np.ndarray], strict: Any,
@@ -643,6 +649,7 @@ class Coefficients:
         rows, cols, vals, avals, h0, a0, self.sizes, weights = [], [], [], [], [], [], [], []
         depth = 0
         at = 0
+        exact = True
         for k, c in enumerate(tensors):
             s = c.shape[1]
             if c.shape != (self.nx + 1, s, s):
@@ -654,6 +661,8 @@ class Coefficients:
                 a, d = np.abs(c), 0
             else:
                 a, d = bounds[k]
+            # no rounding formed the tensor (d = 0) and none forms its symmetric part
+            exact = exact and d == 0 and bool(np.array_equal(c[:, ii, jj], c[:, jj, ii]))
             apair = a[:, ii, jj] + a[:, jj, ii]
             asym = 0.5 * apair
             # an entry is kept where an input is nonzero (a = 0 only where every term is
@@ -664,6 +673,7 @@ class Coefficients:
             tiny = nonzero & (apair < _TINY)
             if tiny.any():
                 asym = np.where(tiny, asym + UNDERFLOW_FLOOR, asym)
+                exact = False
             depth = max(depth, d)
             var, row = np.nonzero(nonzero[1:])
             rows.append(at + row)
@@ -691,6 +701,7 @@ class Coefficients:
         self.habs0 = np.concatenate(a0)
         # roundings along any path to a coefficient, the symmetrisation included
         self.depth = depth + 1
+        self.exact = exact
         self._finish(strict, labels)
 
     @classmethod
@@ -715,6 +726,7 @@ class Coefficients:
             out.Habs = sparse.csr_matrix((at, out.nx))
         out.h0, out.habs0 = np.zeros(at), np.zeros(at)
         out.depth = 1
+        out.exact = False
         out._finish(strict, labels)
         return out
 
@@ -759,6 +771,7 @@ class Coefficients:
         out.Habs = aflat[:cut].reshape(self.nrows, self.nx)
         out.habs0 = aflat[cut:]
         out.depth = depth
+        out.exact = False
         out._derive()
         return out
 

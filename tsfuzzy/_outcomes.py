@@ -16,6 +16,8 @@ __all__ = [
     "INFEASIBLE",
     "MARGIN_TOL",
     "NO_MARGIN",
+    "RATIONAL",
+    "ROUNDING",
     "RULED_OUT",
     "UNDECIDED",
     "FarkasCertificate",
@@ -41,6 +43,11 @@ INFEASIBLE = "infeasible"
 NO_MARGIN = "no_margin"
 #: Verdict of a design that neither certificate decides.
 UNDECIDED = "undecided"
+#: How a certificate is proven (``FarkasCertificate.proof``): floating point with proven
+#: rounding bounds (``tsfuzzy._certify``), ...
+ROUNDING = "rounding bounds"
+#: ... or exact rational arithmetic on the given floats (``tsfuzzy._rational``).
+RATIONAL = "exact rationals"
 #: The four verdicts of a design, in this order.
 DESIGN_VERDICTS = (FEASIBLE, INFEASIBLE, NO_MARGIN, UNDECIDED)
 #: The verdicts that rule a design out, each by a proof: no solution at all
@@ -97,6 +104,12 @@ class FarkasCertificate:
         blocks), with ``eps`` at most the acceptance margin, so it is the exact
         opposite of a feasible verdict (the design's verdict is then *no_margin*);
         ``""`` when nothing is certified.
+    proof : {"rounding bounds", "exact rationals", ""}
+        What the certificate rests on: floats with proven bounds of their rounding
+        (both kinds), or exact rational arithmetic on the given floats (kind
+        ``"exact"``), for systems whose coefficients are exact
+        (``Coefficients.exact``) where the floating-point certificate cannot decide
+        (a coefficient map that is singular or nearly so).
     eps : float
         The bounded certificate's proven bound (``nan`` if none was formed; also
         reported, as an upper bound of the margin any point of the box can reach, when
@@ -127,6 +140,7 @@ class FarkasCertificate:
     reduced: bool = False
     multipliers: tuple = field(default=(), repr=False)
     kind: str = ""
+    proof: str = ""
     eps: float = float("nan")
     sigma_min: float = float("nan")
 

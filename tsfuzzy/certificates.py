@@ -303,7 +303,11 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
     certificate (:class:`tsfuzzy.results.FarkasCertificate`, its ``kind``): an exact
     certificate (*infeasible*) covers every value of the variables, a bounded one
     (*no_margin*, homogeneous systems only) that no point makes the strict blocks as
-    negative as the acceptance margin asks, the exact complement of *feasible*. What is assumed: the coefficients
+    negative as the acceptance margin asks, the exact complement of *feasible*. The
+    certificate's ``proof`` says what it rests on: ``"rounding bounds"`` (IEEE double
+    arithmetic with proven bounds of every rounding) or ``"exact rationals"`` (FLINT's
+    exact arithmetic on the coefficients, used where floats cannot decide: more
+    variables than multiplier entries, or a near-dependency). What is assumed: the coefficients
     ``F_kj`` are cvxpy's floating-point evaluation of the expressions, and a certificate
     is a proof for the system with exactly those coefficients. Where a coefficient is a
     sum of products of your constants (``A' P + P A``), it may differ from the exact one

@@ -37,7 +37,7 @@ A function that is not defined on some sub-box (a division by an interval holdin
 the logarithm of a non-positive number) is refused with that sub-box named
 (:class:`NotDefinedError`, a ``ValueError``).
 
-Needs SymPy and python-flint: the optional extra ``tsfuzzy[plants]``.
+Needs SymPy, the optional extra ``tsfuzzy[plants]``, and python-flint (a dependency).
 """
 
 from __future__ import annotations

@@ -28,7 +28,8 @@ exact corners of the box of ``z`` rounded to double precision (the strict LMI ma
 a design are taken to cover that rounding, of relative size ``1e-16``; it is not bounded
 separately).
 
-Needs SymPy and python-flint: the optional extra ``tsfuzzy[plants]``. The callables of
+Needs SymPy, the optional extra ``tsfuzzy[plants]``, and python-flint (a dependency).
+The callables of
 :func:`tsfuzzy.sector.sector_model` stay supported, and what it derives by sampling keeps
 its "estimate" label.
 """
