@@ -9,7 +9,9 @@ stabilization grid serially and on two processes), ``scaling.py`` (``design_glob
 r and n grow, and ``derivative_vertices`` up to r = 12), ``phi_sweep.py`` (a sweep over
 ``phi`` through one compiled problem against fresh compilations), ``early_stop.py`` (the
 early stop of the direct path against full solves), ``farkas.py`` (what the Farkas
-certificate of infeasibility decides and costs), ``distributed_sweep.py`` (the
+certificate of infeasibility decides and costs), ``verdicts.py`` (the four outcomes over
+random problems, planted systems under exact scalings), ``certificate_cost.py`` (both
+certificates against Clarabel at r = 6, n = 6 and r = 8, n = 3), ``distributed_sweep.py`` (the
 same grid on a Dask LocalCluster of two workers, recorded as "distributed" and shown on
 the book's "Sweeps on a cluster" page), ``peer_yalmip.py`` (YALMIP + SeDuMi on GNU Octave
 against tsfuzzy, recorded as "peer"; skipped, with the reason, where the peer is not
@@ -69,6 +71,7 @@ STUDIES = (("sweep", "sweep"),
            ("early_stop", "early_stop"),
            ("farkas", "farkas"),
            ("verdicts", "verdicts"),
+           ("certificate_cost", "certificate_cost"),
            ("distributed", "distributed_sweep"),
            ("peer", "peer_yalmip"),
            ("decay_rate", "decay_rate"),

@@ -14,7 +14,9 @@ Three measurements:
   (so never feasible), N from 3 to 30 coordinates, 2 to 4 blocks of sizes 2 to 6, each
   certified as given, with all its data times 2^k for k from -40 to 40 (step 4), and with
   each block times its own random 2^k: the false verdicts (target 0), the verdicts that
-  change with the scaling (target 0), and what stays undecided.
+  change with the scaling (target 0), what stays undecided, and what each infeasible
+  verdict rests on (rounding bounds, or exact rationals where the coefficient map is
+  singular: more coordinates than multiplier entries).
 * **A model in another time unit.** The quadratic PDC on random models with A and B
   times 2^k (k from -40 to 40, step 5): the verdicts that change (target 0).
 
@@ -111,6 +113,7 @@ def planted(systems: int = 24) -> dict:
     rng = np.random.default_rng(39)
     false, changed = 0, 0
     tally = {"feasible_planted": Counter(), "infeasible_planted": Counter()}
+    proofs = Counter()  # what each infeasible verdict of a planted system rests on
     runs = 0
     t0 = time.perf_counter()
     for _ in range(systems):
@@ -124,7 +127,10 @@ def planted(systems: int = 24) -> dict:
                                     ("infeasible_planted", bad, {FEASIBLE})):
             seen = set()
             for sc in scalings:
-                v = certify(blocks, sc).verdict
+                res = certify(blocks, sc)
+                v = res.verdict
+                if v == "infeasible":
+                    proofs[res.infeasibility.proof] += 1
                 runs += 1
                 tally[name][v] += 1
                 false += v in wrong
@@ -133,6 +139,7 @@ def planted(systems: int = 24) -> dict:
     return {"systems": systems, "certified": runs, "false_verdicts": false,
             "systems_whose_verdict_changed": changed,
             "tally": {k: {v: c[v] for v in DESIGN_VERDICTS} for k, c in tally.items()},
+            "infeasible_proofs": dict(proofs),
             "wall_s": time.perf_counter() - t0}
 
 
@@ -180,6 +187,7 @@ def report(res: dict) -> None:
           f"(target 0)")
     for k, c in p["tally"].items():
         print(f"  {k}: {c}")
+    print(f"  what the infeasible verdicts rest on: {p['infeasible_proofs']}")
     t = res["time_unit"]
     print(f"quadratic PDC with A, B times 2^k ({t['models']} models x {t['scalings']} "
           f"scalings): models whose verdict changed {t['models_whose_verdict_changed']} "

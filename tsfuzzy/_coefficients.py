@@ -726,7 +726,7 @@ class Coefficients:
             out.Habs = sparse.csr_matrix((at, out.nx))
         out.h0, out.habs0 = np.zeros(at), np.zeros(at)
         out.depth = 1
-        out.exact = False
+        out.exact = True  # zeros; a map's values (with_values) are not
         out._finish(strict, labels)
         return out
 
