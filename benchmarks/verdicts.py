@@ -23,10 +23,12 @@ Three measurements:
 Beside the outcomes, the time of each design beyond Clarabel's own (its wall time less
 ``Design.solve_time``: posing the data, the numpy checks and the recovery of the gains,
 so an upper bound of the certificate's cost), over the designs whose Clarabel time is
-below 5 ms, by verdict; targets (issue 39): at most 2 ms for a design that ends feasible
-or infeasible, at most 15 ms for one that ends otherwise (medians, 90th percentiles
-and the largest, which include the first design of each problem structure: it compiles
-the problem).
+below 5 ms, by verdict, and the time of the certificates themselves (both halves, with
+the gains' recovery: the time in ``tsfuzzy._solve._outcome``, summed over a second solve
+where there is one); targets (issue 39): at most 2 ms of certificate for a design that
+ends feasible or infeasible, at most 15 ms for one that ends otherwise (medians, 90th
+percentiles and the largest, which include the first design of each problem structure:
+it compiles the problem).
 
 Run:  .venv/bin/python benchmarks/verdicts.py
 """
@@ -42,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 import tsfuzzy as tsf
+from tsfuzzy import _solve
 from tsfuzzy.results import DESIGN_VERDICTS, FEASIBLE, RULED_OUT
 
 HERE = Path(__file__).resolve().parent
@@ -74,16 +77,43 @@ def outcomes() -> dict:
     counts = {m: Counter() for m in ("quadratic", *FUZZY)}
     refined = Counter()
     beyond: dict[str, list[float]] = {v: [] for v in DESIGN_VERDICTS}
+    certs: dict[str, list[float]] = {v: [] for v in DESIGN_VERDICTS}
+    spent = [0.0]  # time in tsfuzzy._solve._outcome: both certificates, the gains
+    real = _solve._outcome
+
+    def outcome(*args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - t
+
+    _solve._outcome = outcome
     t0 = time.perf_counter()
 
     def timed(fn, *args, **kw):
+        spent[0] = 0.0
         t = time.perf_counter()
         d = fn(*args, **kw)
         wall = time.perf_counter() - t
         if d.solve_time < 5e-3:
             beyond[d.verdict].append(1e3 * (wall - d.solve_time))
+            certs[d.verdict].append(1e3 * spent[0])
         return d
 
+    try:
+        return _outcomes(rng, counts, refined, beyond, certs, timed, t0)
+    finally:
+        _solve._outcome = real
+
+
+def _stats(times: dict) -> dict:
+    return {v: {"designs": len(t), "median": float(np.median(t)) if t else None,
+                "p90": float(np.percentile(t, 90)) if t else None,
+                "max": float(np.max(t)) if t else None} for v, t in times.items()}
+
+
+def _outcomes(rng, counts, refined, beyond, certs, timed, t0) -> dict:
     for model in models(rng):
         d = timed(tsf.design_quadratic, model)
         counts["quadratic"][d.verdict] += 1
@@ -101,10 +131,8 @@ def outcomes() -> dict:
             "total": {v: total[v] for v in DESIGN_VERDICTS},
             "undecided_share": total["undecided"] / n,
             "decided_by_second_solve": dict(refined),
-            "beyond_clarabel_ms": {
-                v: {"designs": len(t), "median": float(np.median(t)) if t else None,
-                    "p90": float(np.percentile(t, 90)) if t else None,
-                    "max": float(np.max(t)) if t else None} for v, t in beyond.items()},
+            "beyond_clarabel_ms": _stats(beyond),
+            "certificate_ms": _stats(certs),
             "beyond_targets_ms": {"decided": 2.0, "otherwise": 15.0},
             "wall_s": time.perf_counter() - t0}
 
@@ -180,6 +208,12 @@ def report(res: dict) -> None:
                   f"90th percentile {b['p90']:.2f} ms, largest {b['max']:.2f} ms (the "
                   f"largest include the first design of a problem structure, which "
                   f"compiles it)")
+    print("  of which both certificates and the gains' recovery (time in "
+          "tsfuzzy._solve._outcome, same targets):")
+    for v, b in o["certificate_ms"].items():
+        if b["designs"]:
+            print(f"    {v:>10}: median {b['median']:.2f} ms, 90th percentile "
+                  f"{b['p90']:.2f} ms, largest {b['max']:.2f} ms")
     p = res["planted"]
     print(f"planted systems: {p['systems']} of each kind, {p['certified']} certifications "
           f"({p['wall_s']:.0f} s): false verdicts {p['false_verdicts']} (target 0), systems "
