@@ -92,7 +92,7 @@ from .polytope import derivative_vertices, symmetric_vertex_count
 from .results import DecreaseCheck, Design, LMIVerdict, LocalDesign
 from .sector import SectorModel, sector_model
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 __all__ = [
     "DecreaseCheck",
