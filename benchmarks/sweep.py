@@ -14,13 +14,18 @@ from __future__ import annotations
 
 import argparse
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import tsfuzzy as tsf
 from tsfuzzy import _solve
 from tsfuzzy.paper import examples
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import time_spent
 
 
 def run(points: int = 400) -> dict:
@@ -50,21 +55,8 @@ def _sweep(points: int) -> dict:
     tsf.clear_problem_cache()
     # the time of both certificates and the gains' recovery (tsfuzzy._solve._outcome),
     # so that what the design adds beyond Clarabel and its certificates is measured
-    spent = [0.0]
-    real = _solve._outcome
-
-    def timed(*args, **kwargs):
-        t = time.perf_counter()
-        try:
-            return real(*args, **kwargs)
-        finally:
-            spent[0] += time.perf_counter() - t
-
-    _solve._outcome = timed
-    try:
+    with time_spent(_solve, "_outcome") as spent:
         return _grid(grid, spent)
-    finally:
-        _solve._outcome = real
 
 
 def _grid(grid: list, spent: list) -> dict:

@@ -52,6 +52,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))
 import scaling
 from test_scaling import certify, planted_feasible, planted_infeasible
+from timing import time_spent
 
 ALPHAS = (0.01, 0.04, 0.1, 0.5)
 PHIS = (0.3, 1.0, 3.0)
@@ -78,17 +79,6 @@ def outcomes() -> dict:
     refined = Counter()
     beyond: dict[str, list[float]] = {v: [] for v in DESIGN_VERDICTS}
     certs: dict[str, list[float]] = {v: [] for v in DESIGN_VERDICTS}
-    spent = [0.0]  # time in tsfuzzy._solve._outcome: both certificates, the gains
-    real = _solve._outcome
-
-    def outcome(*args, **kwargs):
-        t = time.perf_counter()
-        try:
-            return real(*args, **kwargs)
-        finally:
-            spent[0] += time.perf_counter() - t
-
-    _solve._outcome = outcome
     t0 = time.perf_counter()
 
     def timed(fn, *args, **kw):
@@ -101,10 +91,9 @@ def outcomes() -> dict:
             certs[d.verdict].append(1e3 * spent[0])
         return d
 
-    try:
+    # time in tsfuzzy._solve._outcome: both certificates and the gains' recovery
+    with time_spent(_solve, "_outcome") as spent:
         return _outcomes(rng, counts, refined, beyond, certs, timed, t0)
-    finally:
-        _solve._outcome = real
 
 
 def _stats(times: dict) -> dict:
