@@ -141,3 +141,27 @@ def test_exactly_singular_strict_lmis_are_never_feasible():
         x = cp.Variable(name="x")
         seen.append(tsf.certify_lmis([x * np.ldexp(B @ B.T, 30)]).verdict)
     assert FEASIBLE not in seen
+
+
+def test_the_rounded_lyapunov_system_is_feasible_so_never_infeasible():
+    """cvxpy writes the coefficient 0.3 + (-2) of A X + X A' as fl(-1.7), 5.6e-17 away;
+    the system with that coefficient, which certify_lmis certifies, has an exact
+    rational solution (near u u', u the stable right eigenvector), while the exact
+    Lyapunov system has none. So *infeasible* would be false there."""
+    A = np.array([[0.3, 1.0], [0.7, -2.0]])
+    lam, V = np.linalg.eig(A)
+    u = [Fraction(float(x)) for x in V[:, np.argmin(lam)]]
+    e = Fraction(1, 2**56)
+    X00, X01, X11 = u[0] ** 2 + e, u[0] * u[1] - e, u[1] ** 2 + e
+
+    def negative_definite(c01):
+        b00 = Fraction(0.6) * X00 + 2 * X01
+        b01 = Fraction(0.7) * X00 + c01 * X01 + X11
+        b11 = Fraction(1.4) * X01 - 4 * X11
+        return b00 < 0 and b00 * b11 - b01 * b01 > 0
+
+    assert X00 > 0 and X00 * X11 - X01 * X01 > 0
+    assert negative_definite(Fraction(0.3 + -2.0))  # the rounded system: feasible
+    assert not negative_definite(Fraction(0.3) + Fraction(-2.0))  # the exact one: not
+    X = cp.Variable((2, 2), symmetric=True, name="X")
+    assert tsf.certify_lmis([A @ X + X @ A.T, -X]).verdict != INFEASIBLE

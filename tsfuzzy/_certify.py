@@ -126,7 +126,10 @@ formed in floating point (``err > 0``), so they keep the certificates above. Whe
 only multipliers are rank one along an irrational vector (``A X + X A' < 0, X > 0`` with
 ``A`` unstable) no rational certificate exists, and the solution set of the equations
 meets the semidefinite cone only tangentially, so interval Newton on a factorisation
-``Z_k = v_k v_k'`` meets a singular root; those systems end *no_margin* below.
+``Z_k = v_k v_k'`` meets a singular root; those systems end *no_margin* below. (And the
+system certified is the one with the coefficients as given: cvxpy's ``A X + X A'`` holds
+``fl(a_11 + a_22)``, and with that rounding chapter 1's example has an exact rational
+solution, so *infeasible* would be false for it.)
 
 **Bounded certificate** (``kind="bounded"``, with ``eps``). By weak duality for the
 bounded form (the idea of VSDP's rigorous lower bound, Jansson 2007), for any proven
