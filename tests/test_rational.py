@@ -45,6 +45,7 @@ def test_overdetermined_planted_systems_are_proven_infeasible_exactly(seed):
         cert = v.infeasibility
         assert v.verdict == INFEASIBLE, cert.message
         assert cert.kind == "exact" and cert.proof == "exact rationals"
+        assert "in exact rationals" in v.message
         assert cert.dependencies >= 0 and len(cert.multipliers) == nblocks
 
 

@@ -1112,6 +1112,12 @@ def infeasible_message(cert: FarkasCertificate) -> str:
                 f"make every strict block <= -eps ||x||_inf I, eps = {cert.eps:.1e} "
                 f"(at most the acceptance margin feasibility needs; see "
                 f"infeasibility)")
+    if cert.proof == RATIONAL:
+        return ("certified infeasible (exact certificate, in exact rationals): the "
+                "solver's multipliers, moved onto the exact null space of the equations "
+                "of a Farkas certificate, are proven positive semidefinite by exact "
+                "elimination, so no decision variables satisfy the blocks (see "
+                "infeasibility)")
     return ("certified infeasible (exact certificate): the solver's multipliers, moved "
             "onto the equations of a Farkas certificate, are proven positive definite, so "
             "no decision variables satisfy the blocks (see infeasibility)")
