@@ -144,10 +144,10 @@ bounds above. For homogeneous blocks (the global designs) ``x / ||x||_inf`` is i
 so: *no* ``x`` makes every strict block ``<= -eps ||x||_inf I``. A reduced bounded
 certificate holds for the original blocks with ``eps / lambda_min(V' V)``, bounded.
 
-**The verdict rule.** ``"infeasible"`` needs an exact certificate (either proof). A bounded one with
-homogeneous blocks and ``eps <= margin_tol`` gives its own verdict, ``"no_margin"``: no
-point has the margin the feasible half asks. The feasible half (:func:`accept`) asks every
-strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)``: with
+**The verdict rule.** ``"infeasible"`` needs an exact certificate (either proof). A
+bounded one with homogeneous blocks and ``eps <= margin_tol`` gives its own verdict,
+``"no_margin"``: no point has the margin the feasible half asks. The feasible half
+(:func:`accept`) asks every strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)``: with
 the bounded certificate's statement, the two can never both hold, and between them they
 leave nothing but what neither can prove. Both read the blocks as the solver had them:
 normalised by powers of two (``tsfuzzy._solve.normalise``, an exact scaling that keeps
@@ -174,8 +174,8 @@ away from the exact product (``DATA_ROUNDINGS``), without underflow in forming i
 that no product formed in evaluating a design's coefficients on ``Affine`` matrices (or
 in a ``CoefficientMap``) underflows (up to three data entries multiply there, so the data
 would need entries below about ``1e-100``); and that numpy's matrix products,
-eigenvalues (a suggestion only) and Cholesky factorisation satisfy the standard error model (any order of summation, fused
-multiply-adds allowed), which Rump's and Higham's bounds presuppose. The exact rational
+eigenvalues (a suggestion only) and Cholesky factorisation satisfy the standard error
+model (any order of summation, fused multiply-adds allowed), which Rump's and Higham's bounds presuppose. The exact rational
 certificate assumes none of this: only the given floats, and FLINT's exact integer and
 rational arithmetic. Where neither kind holds the verdict is "undecided", never
 "infeasible" or "no_margin".

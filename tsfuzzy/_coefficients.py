@@ -633,8 +633,9 @@ class Coefficients:
         Whether ``H`` and ``h0`` are the system's coefficients exactly (``err`` is then
         a bound that is not needed): tensors given as the system whose symmetric part
         needs no rounding (``c_ij == c_ji`` and nothing below the normal range; with
-        ``bounds``, only where every depth is 0), or their exact power-of-two scaling (:meth:`scaled`). The exact rational
-        certificate (``tsfuzzy._rational``) needs it.
+        ``bounds``, only where every depth is 0), or their exact power-of-two scaling
+        (:meth:`scaled`). The exact rational certificate (``tsfuzzy._rational``) needs
+        it.
     """
 
     def __init__(self, tensors: list[np.ndarray], strict: Any,
