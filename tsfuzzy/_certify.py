@@ -147,8 +147,8 @@ certificate holds for the original blocks with ``eps / lambda_min(V' V)``, bound
 **The verdict rule.** ``"infeasible"`` needs an exact certificate (either proof). A
 bounded one with homogeneous blocks and ``eps <= margin_tol`` gives its own verdict,
 ``"no_margin"``: no point has the margin the feasible half asks. The feasible half
-(:func:`accept`) asks every strict block's largest eigenvalue to be proven ``< -margin_tol max(1, ||x||_inf)``: with
-the bounded certificate's statement, the two can never both hold, and between them they
+(:func:`accept`) asks every strict block's largest eigenvalue to be proven
+``< -margin_tol max(1, ||x||_inf)``: with the bounded certificate's statement, the two can never both hold, and between them they
 leave nothing but what neither can prove. Both read the blocks as the solver had them:
 normalised by powers of two (``tsfuzzy._solve.normalise``, an exact scaling that keeps
 the solution set), so ``margin_tol`` is relative to the normalised blocks and a verdict
