@@ -3,7 +3,9 @@
 The plant is a ball and beam, ``x = (r, rdot, theta, thetadot)``,
 ``rddot = (r thetadot^2 - g sin theta) / (1 + J / (m R^2))`` (a solid ball,
 ``J = 2/5 m R^2``), ``thetaddot = u``, input-affine (``Plant.affine``), with its sector
-model (exact where its premise bounds hold; here they are sampled estimates) on ``|r| <= 1``, ``|rdot| <= 1``, ``|theta| <= 0.5``, ``|thetadot| <= 1``
+model (exact on the box: its premise bounds proven by interval arithmetic with branch
+and bound, its identity with the plant by SymPy; ``tsfuzzy.equations``) on ``|r| <= 1``,
+``|rdot| <= 1``, ``|theta| <= 0.5``, ``|thetadot| <= 1``
 (premises ``z1 = sin(theta) / theta`` and ``z2 = thetadot^2``, four rules), and two
 designs: the quadratic PDC (``L = 0``: the law needs no membership gradient) and
 Theorem 2 (``alpha = 0.05``, ``phi = 1``, with ``L``: the algebraic loop is solved at

@@ -20,13 +20,13 @@ quotient: the largest expressions of the book's plants), timed once, with the ex
 each enclosure beyond the range sampled on a grid of 401 x 401 points (an inner range:
 the true range holds it, so the excess beyond the true range is at most this).
 
-The tightness of every enclosure where the true range is known in closed form
-(``sinc`` on ``|theta| <= 0.5``: ``[sin(0.5)/0.5, 1]``; ``thetadot^2``: ``[0, 1]``; the
-entries of ``grad h_v`` on the box, products of ``sinc'`` or ``2 thetadot`` with the
-other factor, whose extremes are at the box's faces and at 0: computed with mpmath at
-30 digits) is recorded as the excess of the enclosure beyond the true range over the
-true range's width (target: at most 1 %), beside the range sampled on a grid of the box
-(101 points per active axis).
+The tightness of every enclosure: for the premises, against the true range in closed
+form (``sinc`` on ``|theta| <= 0.5``: ``[sin(0.5)/0.5, 1]``; ``thetadot^2``: ``[0, 1]``);
+for the entries of ``grad h_v`` on the box, against the range attained, with mpmath at
+30 digits, on 41 points per active axis plus 0 (an inner range: the excess beyond the
+true range is at most the excess beyond it). Recorded as that excess over the range's
+width (target: at most 1 %), beside the range sampled on a grid of the box (11 points
+per axis).
 
 Run:  .venv/bin/python benchmarks/plant_theorem.py
 """
@@ -77,9 +77,9 @@ def _true_premise_ranges() -> list[tuple[float, float]]:
 
 
 def _true_gradient_range(expr: sp.Expr, syms: tuple, xbar: np.ndarray) -> tuple:
-    """The range of one entry of grad h_v on the box: on a fine grid of its active
-    coordinates refined near the extremes, with mpmath (the entries are smooth and
-    monotone or even in each coordinate, so the extremes are at 0 or the faces)."""
+    """The range one entry of grad h_v attains on 41 points per active coordinate plus
+    0, with mpmath at 30 digits: an inner range of the true one (a sample, not a
+    bound)."""
     active = [i for i, s in enumerate(syms) if s in expr.free_symbols]
     t = sp.Dummy("t")
     e = expr.replace(tsf.enclosures.SincDerivative,

@@ -219,3 +219,19 @@ def test_a_budget_that_runs_out_still_gives_a_proven_but_looser_enclosure():
     tight = enclose_range(f, [-2, -2, 0], [2, 2, 0])
     assert loose.lower <= tight.lower and loose.upper >= tight.upper
     assert loose.tightness >= tight.tightness and tight.tightness <= enc.DEFAULT_TIGHTNESS
+
+
+def test_a_product_bounds_every_corner_when_two_round_alike():
+    """-1 * 1 and 5 * (-0.2) both round to -1.0, but 5 fl(0.2) = 1 + 2^-54 exactly: the
+    lower end must be below -1 (it once took the first corner's exact -1)."""
+    from fractions import Fraction
+
+    got = Interval(-1.0, 5.0) * Interval(-0.2, 1.0)
+    assert Fraction(got.lo) <= Fraction(5) * Fraction(-0.2) < -1
+    rng = np.random.default_rng(11)
+    ends = [-5.0, -1.0, -0.3, -0.2, 0.1, 0.2, 1.0, 3.0]
+    for _ in range(2000):
+        a, b = np.sort(rng.choice(ends, 2)), np.sort(rng.choice(ends, 2))
+        got = Interval(*a) * Interval(*b)
+        corners = [Fraction(float(x)) * Fraction(float(y)) for x in a for y in b]
+        assert Fraction(got.lo) <= min(corners) and max(corners) <= Fraction(got.hi)

@@ -112,24 +112,27 @@ blocks).
   the blocks also solves these (a congruence by a matrix of full column rank).
 
 **Exact rational certificate** (``kind="exact"``, ``proof="exact rationals"``:
-``tsfuzzy._rational``). Where neither exact attempt above proves it, because the map is
-singular or nearly so (more decision coordinates than multiplier entries, or dependent
-equations that no algebra of ours names), and the coefficients are the system's exactly
-(``Coefficients.exact``: blocks given as their coefficients, as ``certify_lmis`` has
-them, or formed without rounding, and their power-of-two normalisation), exact
-arithmetic decides: FLINT's exact null space of the equations (each scaled to integers
+``tsfuzzy._rational``). Where neither exact attempt above proves it (typically because
+the map is singular or nearly so: more decision coordinates than multiplier entries, or
+dependent equations that no algebra of ours names), and the coefficients are the
+system's exactly (``Coefficients.exact``: tensors given as the system, as
+``certify_lmis`` has cvxpy's floats, whose symmetric part needs no rounding, and their
+power-of-two normalisation), exact arithmetic is tried: FLINT's exact null space of the equations (each scaled to integers
 by a power of two), the solver's multipliers moved onto it with rational coefficients,
 and an exact symmetric elimination proving every moved multiplier positive
-semidefinite, a strict one nonzero, and the constant term nonnegative. That proof rests
-on nothing beyond exact arithmetic on the given floats. The designs' coefficients are
-formed in floating point (``err > 0``), so they keep the certificates above. Where the
-only multipliers are rank one along an irrational vector (``A X + X A' < 0, X > 0`` with
-``A`` unstable) no rational certificate exists, and the solution set of the equations
-meets the semidefinite cone only tangentially, so interval Newton on a factorisation
-``Z_k = v_k v_k'`` meets a singular root; those systems end *no_margin* below. (And the
-system certified is the one with the coefficients as given: cvxpy's ``A X + X A'`` holds
-``fl(a_11 + a_22)``, and with that rounding chapter 1's example has an exact rational
-solution, so *infeasible* would be false for it.)
+semidefinite, a strict one nonzero, and the constant term nonnegative. When it passes,
+that proof rests on nothing beyond exact arithmetic on the given floats; it can fail (the
+moved multipliers need not be semidefinite). The designs' coefficients are formed in
+floating point (``err > 0``), so they keep the certificates above. Where the only
+multipliers are rank one along an irrational vector (``A X + X A' < 0, X > 0`` with
+exact ``A`` unstable), no rational certificate exists; the solution set of the
+equations then meets the semidefinite cone only tangentially, so interval Newton on a
+factorisation ``Z_k = v_k v_k'`` would meet a singular root (a prototype proved none),
+and the package does not try it. And the system certified is the one with the
+coefficients as given: cvxpy's ``A X + X A'`` holds the float sum of ``a_11`` and
+``a_22``, and with that rounding chapter 1's example is feasible (a solution checked in
+exact rationals, margin about ``1e-17``), so it has no Farkas certificate at all; it
+ends *no_margin* below.
 
 **Bounded certificate** (``kind="bounded"``, with ``eps``). By weak duality for the
 bounded form (the idea of VSDP's rigorous lower bound, Jansson 2007), for any proven
@@ -783,6 +786,14 @@ def _used(coef: Coefficients) -> np.ndarray:
     return np.flatnonzero(np.asarray(abs(coef.Habs).sum(axis=0)).ravel() > 0)
 
 
+def _equations(coef: Coefficients, redundant: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(used, cols)``: the coordinates some block depends on, and those of them whose
+    equations an exact certificate must satisfy (the ``redundant`` ones left out)."""
+    used = _used(coef)
+    return used, (np.setdiff1d(used, redundant, assume_unique=True) if redundant.size
+                  else used)
+
+
 def _clip(coef: Coefficients, zh: np.ndarray) -> np.ndarray:
     """Every block's multiplier with its negative eigenvalues set to zero."""
     out = zh.copy()
@@ -807,8 +818,7 @@ def _alternate(coef: Coefficients, zh: np.ndarray, project: Callable,
 def _exact(coef: Coefficients, zh: np.ndarray, redundant: np.ndarray,
            ) -> tuple[bool, dict, str]:
     """The exact certificate (see the module notes) from the multiplier entries ``zh``."""
-    used = _used(coef)
-    cols = np.setdiff1d(used, redundant, assume_unique=True) if redundant.size else used
+    used, cols = _equations(coef, redundant)
     B = _columns(coef.H, cols)
     gram = _gram_eig(B, coef.wt) if cols.size else None
     zp = _projector(coef, cols, (B, gram) if cols.size else None)(zh)
@@ -968,10 +978,10 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
             return FarkasCertificate(certified=True, blocks=len(bases), reduced=True,
                                      kind="exact", proof=ROUNDING, **numbers2)
     # where floats cannot decide: exact rational arithmetic, for exact coefficients
-    used = _used(coef)
-    cols = np.setdiff1d(used, redundant, assume_unique=True) if redundant.size else used
+    used, cols = _equations(coef, redundant)
     ok3, numbers3, why3 = rational_farkas(coef, zh, cols)
     if ok3:
+        numbers3["dependencies"] += int(used.size - cols.size)
         blocks = sum(bool(np.any(Z)) for _, Z in numbers3["multipliers"])
         return FarkasCertificate(certified=True, blocks=blocks, kind="exact",
                                  proof=RATIONAL, **numbers3)
@@ -981,7 +991,7 @@ def farkas(coef: Coefficients, duals: Any, *, redundant: Any = (),
     # the bounded certificate from the best of a few suggestions; a reduced one holds for
     # the original blocks with eps / lambda_min(V_k' V_k) (F <= -m I gives
     # V' F V <= -m V' V), the bases' Gram matrices bounded with their rounding
-    project = _projector(coef, _used(coef))
+    project = _projector(coef, used)
     eps, mults, from_reduced = float("inf"), (), False
     for cand in (zh, project(zh), _alternate(coef, zh, project)):
         e, mu = _bounded(coef, cand)

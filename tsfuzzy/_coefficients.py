@@ -632,7 +632,7 @@ class Coefficients:
     exact : bool
         Whether ``H`` and ``h0`` are the system's coefficients exactly (``err`` is then
         a bound that is not needed): tensors given as the system whose symmetric part
-        needs no rounding (``c_ij == c_ji`` and nothing below the normal range; with
+        needs no rounding (``c_ij == c_ji``, nothing below the normal range, no overflow; with
         ``bounds``, only where every depth is 0), or their exact power-of-two scaling
         (:meth:`scaled`). The exact rational certificate (``tsfuzzy._rational``) needs
         it.
@@ -663,7 +663,8 @@ class Coefficients:
             else:
                 a, d = bounds[k]
             # no rounding formed the tensor (d = 0) and none forms its symmetric part
-            exact = exact and d == 0 and bool(np.array_equal(c[:, ii, jj], c[:, jj, ii]))
+            exact = exact and d == 0 and bool(np.array_equal(c[:, ii, jj], c[:, jj, ii])
+                                              and np.isfinite(sym).all())
             apair = a[:, ii, jj] + a[:, jj, ii]
             asym = 0.5 * apair
             # an entry is kept where an input is nonzero (a = 0 only where every term is

@@ -78,17 +78,21 @@ class FarkasCertificate:
         Number of blocks whose multipliers the certificate uses (the others are zero).
     min_eig : float
         Smallest eigenvalue of the projected multipliers, normalised to total trace 1
-        (``nan`` if none were formed).
+        (``nan`` if none were formed, and for ``proof == "exact rationals"``, whose
+        semidefiniteness is proven by exact elimination instead).
     residual : float
         ``||sum_k <Z_k, F_kj>||`` over the coordinates ``j`` after the projection.
     delta : float
         Bound on the distance from the projected multipliers to an exact certificate;
-        ``min_eig`` must exceed it (plus rounding).
+        ``min_eig`` must exceed it (plus rounding). ``nan`` for exact rationals (the
+        multipliers are the certificate).
     dependencies : int
-        Directions of the decision coordinates that change no block (taken as exact).
+        Directions of the decision coordinates that change no block: those named by
+        exact algebra, and for exact rationals also those the exact rank finds.
     constant : float
         Lower bound of ``sum_k <Z_k, F_k0>`` (must be ``>= 0``; ``nan`` when the
-        blocks have no constant term, as the global designs).
+        blocks have no constant term, as the global designs; for exact rationals a
+        float below the exact value).
     reduced : bool
         Whether the certificate holds for the blocks restricted to the range of the
         solver's multipliers (``V_k' F_k V_k``, see ``tsfuzzy._certify``), which is the
@@ -99,7 +103,7 @@ class FarkasCertificate:
         normalised to total trace 1; empty unless ``certified``.
     kind : {"exact", "bounded", ""}
         ``"exact"``: the blocks have no solution at all (``min_eig``, ``delta``,
-        ``sigma_min`` are its numbers); ``"bounded"``: no ``x`` makes every strict block
+        ``sigma_min`` are its numbers when ``proof`` is ``"rounding bounds"``); ``"bounded"``: no ``x`` makes every strict block
         ``<= -eps ||x||_inf I`` (weak duality on the box, homogeneous
         blocks), with ``eps`` at most the acceptance margin, so it is the exact
         opposite of a feasible verdict (the design's verdict is then *no_margin*);

@@ -1,12 +1,13 @@
 """The exact rational Farkas certificate (private; python-flint, no solver imported).
 
-Where the floating-point certificate of ``tsfuzzy._certify`` cannot decide because the
-coefficient map is singular, or nearly so (more decision coordinates than multiplier
-entries, or dependent equations that no algebra of ours names), exact arithmetic decides:
+Where the floating-point exact certificates of ``tsfuzzy._certify`` fail (typically
+because the coefficient map is singular, or nearly so: more decision coordinates than
+multiplier entries, or dependent equations that no algebra of ours names), exact
+arithmetic is tried:
 
-1. The coefficients must be the system's exactly (``Coefficients.exact``: blocks given as
-   their coefficients, or formed without rounding, and their exact power-of-two
-   normalisation). Every float is a rational; each equation ``sum_k <Z_k, F_kj> = 0``
+1. The coefficients must be the system's exactly (``Coefficients.exact``: tensors given
+   as the system, as ``certify_lmis`` has cvxpy's floats, whose symmetric part needs no
+   rounding, and their exact power-of-two normalisation). Every float is a rational; each equation ``sum_k <Z_k, F_kj> = 0``
    (one per decision coordinate ``j``, with the exact weights 1 and 2) is scaled by a
    power of two to integers, exactly.
 2. FLINT's exact null space of that integer matrix (``fmpz_mat.nullspace``) spans every
@@ -21,11 +22,16 @@ entries, or dependent equations that no algebra of ours names), exact arithmetic
 Then the Farkas argument of ``tsfuzzy._certify`` proves that no decision variables
 satisfy the blocks, resting on nothing beyond exact arithmetic on the given floats (the
 float least squares only chooses the point). Sizes are capped (:data:`EXACT_ENTRIES`):
-the exact path is a fallback where floats cannot decide, not the first attempt.
+the exact path is a fallback where floats cannot decide, not the first attempt. It can
+fail (the moved multipliers need not be semidefinite); the verdict then rests on the
+bounded certificate, or is undecided. The equations of ``redundant`` coordinates
+(``tsfuzzy._certify.exact_dependencies``) are left out as in the float certificate; only
+designs have such coordinates, and their coefficients are never exact here.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -85,9 +91,10 @@ def rational_farkas(coef: Coefficients, zh: np.ndarray, cols: np.ndarray
     -------
     (bool, dict, str)
         Whether it is proven; the certificate's numbers (``multipliers`` as floats
-        normalised to total trace 1, a rounding of the exact ones for display,
-        ``dependencies``: the dimension of the exact solution space less one); and why
-        not, if not.
+        normalised to total trace 1, a rounding of the exact ones for display;
+        ``dependencies``: the directions of the coordinates ``cols`` that change no
+        block, ``cols.size`` less the exact rank; ``constant``, a float lower bound of
+        the exact constant term); and why not, if not.
     """
     if not coef.exact:
         return False, {}, ("the exact path needs the blocks' coefficients exactly, and "
@@ -109,7 +116,8 @@ def rational_farkas(coef: Coefficients, zh: np.ndarray, cols: np.ndarray
                                     [int(i == j) for i in range(coef.nrows)
                                      for j in range(coef.nrows)]), coef.nrows
     if dim == 0:
-        return False, {}, "the exact equations of a Farkas certificate have only zero"
+        return False, {}, ("the exact equations of a Farkas certificate have only the "
+                           "zero solution")
     X = [[int(basis[i, j]) for j in range(dim)] for i in range(coef.nrows)]
     # float columns for the least squares, each scaled by a power of two (no overflow)
     bits = [max(max(abs(X[i][j]) for i in range(coef.nrows)).bit_length(), 1)
@@ -123,7 +131,9 @@ def rational_farkas(coef: Coefficients, zh: np.ndarray, cols: np.ndarray
               for j, cj in enumerate(c)]
     z = [sum((coeffs[j] * X[i][j] for j in range(dim) if X[i][j]), flint.fmpq(0))
          for i in range(coef.nrows)]
-    numbers: dict[str, Any] = {"dependencies": int(dim - 1)}
+    # the exact rank of the equations is entries - dim: the coordinate directions that
+    # change no block are the rest of cols
+    numbers: dict[str, Any] = {"dependencies": int(cols.size - (coef.nrows - dim))}
     nonzero_strict = False
     mults: list[Any] = [None] * len(coef.sizes)
     for s, (idx, rows) in coef.groups.items():
@@ -147,11 +157,11 @@ def rational_farkas(coef: Coefficients, zh: np.ndarray, cols: np.ndarray
     if bool(coef.habs0.any()):
         c0 = sum((z[i] * int(coef.wt[i]) * flint.fmpq(*float(coef.h0[i]).as_integer_ratio())
                   for i in range(coef.nrows) if coef.h0[i] != 0), flint.fmpq(0))
-        numbers["constant"] = float(c0)
+        # a float below the exact value (round to nearest, then one step down; c0 >= 0)
+        numbers["constant"] = max(math.nextafter(float(c0), -math.inf), 0.0)
         if c0 < 0:
             return False, numbers, "the exact constant term is negative"
     total = sum(float(np.trace(Z)) for Z in mults)
     numbers["multipliers"] = tuple(zip(coef.labels, [Z / total for Z in mults],
                                        strict=True))
-    numbers["min_eig"] = min(float(np.linalg.eigvalsh(Z / total)[0]) for Z in mults)
     return True, numbers, ""

@@ -19,8 +19,9 @@ established, and sizes the set in a reader's terms (:class:`RegionOfAttraction`)
   (strict, certified); eq-omega1 puts the set in the box, eq-qii / eq-qij bound
   ``|hdot_v| <= phi_v`` on it (with eq-xiuq's loop factors, with the derivative gain):
   non-strict families, posed with a small margin (``NONSTRICT_MARGIN``, 1e-7) so that
-  they hold as stated: proven when their certified margins are ``<= 0``, and otherwise
-  accepted at the certificate's tolerance ``tol`` (``FAMILY_TOL``), which is said; the
+  the solver's point, which misses a constraint by its tolerance, can still satisfy them
+  as stated: proven when their certified margins are ``<= 0``, and otherwise accepted at
+  the certificate's tolerance ``tol`` (``FAMILY_TOL``), which is said; the
   law is well posed there (:attr:`~tsfuzzy.results.LocalDesign.well_posed`); ``zeta``
   encloses the membership gradients on the box (the sector model's
   ``zeta_provenance``); the model is the plant on the box.
@@ -28,8 +29,8 @@ established, and sizes the set in a reader's terms (:class:`RegionOfAttraction`)
   ``V = x'P(h)x`` decreases only while ``hdot`` stays in the set the design assumed,
   and that bound holds a priori on the region only where the memberships depend on
   states whose derivatives do not involve the input (the rows of ``B(z)`` that are zero).
-  Where a membership depends on a driven state (its gradient is nonzero at sample
-  points), nothing bounds ``hdot`` before the gains are known: *no guarantee on the
+  Where a membership depends on a driven state (its gradient's box in ``zeta`` is not
+  zero there), nothing bounds ``hdot`` before the gains are known: *no guarantee on the
   plant*, and the reason. Otherwise the a priori bound ``|hdot_v| <= sum_i
   max |dh_v/dx_i| max |xdot_i|`` is compared with the design's bound (the gradient bounds
   are the sector model's ``zeta``: estimated unless proven).
@@ -386,6 +387,10 @@ def _exact_model(sector: SectorModel, box: np.ndarray | None = None) -> Hypothes
              for j, ((a, b), how) in enumerate(zip(sector.bounds, sector.provenance,
                                                    strict=True))]
     words.append(f"the identity: {sector.identity}")
+    if sector.equations is not None:
+        words.append("the coefficients of A(z) and B(z) are doubles exactly: "
+                     + ("yes" if sector.equations.coefficients_exact else
+                        "no (rounded to double precision, as the rule matrices are)"))
     proven = (all(how.startswith(("proven", "given, proven")) for how in sector.provenance)
               and sector.identity.startswith(("proven", "by construction")))
     return Hypothesis("exact model", statement, PROVEN if proven else ESTIMATED,
@@ -762,8 +767,9 @@ def region_of_attraction(design: Design, sector: SectorModel, *,
     Examples
     --------
     The pendulum's sector model, built from its equations: the quadratic PDC proves its
-    largest level set inside the region, with the premise bounds and the identity with
-    the plant proven:
+    largest level set inside the region, with the premise bounds (interval arithmetic
+    with branch and bound) and the identity with the plant (SymPy simplification)
+    proven:
 
     >>> import tsfuzzy as tsf
     >>> from tsfuzzy.paper import examples

@@ -306,15 +306,17 @@ def certify_lmis(lmis: Sequence[Any], *, strict: bool | Sequence[bool] = True,
     negative as the acceptance margin asks, the exact complement of *feasible*. The
     certificate's ``proof`` says what it rests on: ``"rounding bounds"`` (IEEE double
     arithmetic with proven bounds of every rounding) or ``"exact rationals"`` (FLINT's
-    exact arithmetic on the coefficients, used where floats cannot decide: more
-    variables than multiplier entries, or a near-dependency). What is assumed: the
+    exact arithmetic on the coefficients, tried where the float certificate fails, as
+    with more decision coordinates than multiplier entries or a near-dependency, and
+    only when the coefficients' symmetric part needs no rounding). What is assumed: the
     coefficients ``F_kj`` are cvxpy's floating-point evaluation of the expressions, and a
     certificate is a proof for the system with exactly those coefficients. Where a
     coefficient is a sum of products of your constants (``A' P + P A``), it may differ
     from the exact one by a few units in its last place, which is not bounded here (the
     designs' own coefficients carry a proven bound, ``tsfuzzy._coefficients``); that
     rounding can decide a verdict: chapter 1's ``A X + X A' < 0, X > 0`` is feasible
-    with cvxpy's ``fl(0.3 - 2)`` and infeasible with the exact sum.
+    with cvxpy's coefficient, the float sum of 0.3 and -2 (a solution checked there in
+    exact rationals), and infeasible with the exact sum (``A`` is unstable).
 
     Parameters
     ----------

@@ -4,12 +4,14 @@ A premise ``z_j(x)`` of a sector model, or an entry of a membership gradient, is
 expression of the states. :class:`IntervalFunction` compiles it, and its exact gradient
 (``sympy.diff``), for **interval arithmetic**: every operation returns an interval
 that contains every value the operation can take on its input intervals, so the result
-contains the function's range on the box. The arithmetic is rigorous under the
-IEEE 754 standard alone:
+contains the function's range on the box. The arithmetic is rigorous under IEEE 754
+double arithmetic (round to nearest) and Arb's ball arithmetic:
 
 * ``+``, ``-``, ``*``, ``/`` and integer powers are computed on the endpoints in double
-  precision, each result moved one ulp outward (``math.nextafter``): IEEE rounds the
-  exact result to a neighbouring float, so the moved one is on the safe side;
+  precision, and a result is moved one ulp outward (``math.nextafter``) on the side
+  where Knuth's TwoSum or Dekker's product shows that the rounding went inward (IEEE
+  rounds the exact result to a neighbouring float, so the moved one is on the safe
+  side; an exact result is kept);
 * ``sin``, ``cos``, ``exp``, ``log``, ``sqrt``, ``atan``, ``tanh`` and ``sinc`` evaluate
   at the endpoints (and at the extrema a ``sin`` or ``cos`` interval holds) with Arb's
   ball arithmetic (python-flint), whose results contain the exact values, then move one
@@ -236,11 +238,11 @@ class Interval:
             return _UNBOUNDED
         if self.lo == self.hi and o.lo == o.hi:
             return Interval(*_prod(self.lo, o.lo))
-        pairs = ((self.lo, o.lo), (self.lo, o.hi), (self.hi, o.lo), (self.hi, o.hi))
-        raw = [a * b for a, b in pairs]
-        i_lo = min(range(4), key=raw.__getitem__)
-        i_hi = max(range(4), key=raw.__getitem__)
-        return Interval(_prod(*pairs[i_lo])[0], _prod(*pairs[i_hi])[1])
+        # every corner's bounds: two corners can round to the same float while their
+        # exact products differ, so the smallest rounded one need not bound the others
+        bounds = [_prod(a, b) for a, b in ((self.lo, o.lo), (self.lo, o.hi),
+                                           (self.hi, o.lo), (self.hi, o.hi))]
+        return Interval(min(b[0] for b in bounds), max(b[1] for b in bounds))
 
     __rmul__ = __mul__
 

@@ -13,7 +13,8 @@ least conservative) are ``"quadratic"``, ``"nullsum"``, ``"global-noL"`` and ``"
 the local designs of Theorem 3 are ``"local"`` and ``"local-noL"``. ``"quadratic-region"``
 is the quadratic PDC posed to maximise the region of attraction its level set gives on a
 plant's box (the textbook's largest invariant ellipsoid inside the region, in the log det
-form); that region is proven on the plant only where the model's premise bounds are
+form); that region is proven on the plant only where the model's premise bounds
+(interval arithmetic) and its identity with the plant (SymPy) are proven
 (:func:`tsfuzzy.attraction.region_of_attraction` lists what each rests on).
 """
 

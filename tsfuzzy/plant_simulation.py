@@ -441,7 +441,8 @@ def simulate_plant(plant: Plant, design: Any, x0: ArrayLike, t_span: tuple[float
     (True, True)
 
     The double well's sector model is the plant on its region (its identity with the
-    plant and its premise bounds are proven from its equations), and passes the
+    plant by SymPy simplification, its premise bounds by interval arithmetic with branch
+    and bound, both from its equations), and passes the
     comparison; the same plant with the sign of its input flipped is refused:
 
     >>> well = examples.double_well()

@@ -63,8 +63,10 @@ class SectorModel:
     bounds : (p, 2) ndarray
         ``[a_j, b_j]``, the bounds of each premise variable on the region.
     provenance : tuple of str
-        For each premise, how its bounds were obtained: ``"given, checked on ..."`` or
-        ``"estimate: sampled on ..., widened by ..."``.
+        For each premise, how its bounds were obtained: ``"proven: ..."`` (interval
+        arithmetic with branch and bound, :mod:`tsfuzzy.equations`), ``"given, proven:
+        ..."`` (a given bound proven the same way), ``"given, checked on ..."`` (a given
+        bound checked on a sample) or ``"estimate: sampled on ..., widened by ..."``.
     corners : (r, p) ndarray of int
         Row ``k`` says which bound rule ``k`` takes for each premise (1: ``b_j``, the
         upper; 0: ``a_j``, the lower). Rule ``k``'s membership is the product of the
@@ -77,7 +79,8 @@ class SectorModel:
         ``grad h_v`` there (entries that are zero at every sample stay zero; the others
         widened as the bounds). None without ``xbar``.
     zeta_provenance : str
-        How ``zeta`` was obtained (an estimate by sampling, or why there is none).
+        How ``zeta`` was obtained: ``"proven: ..."`` (interval arithmetic with branch and
+        bound, from the equations), an estimate by sampling, or why there is none.
     gradient_error : float
         The largest error of the model's gradients against finite differences of its
         memberships on the region (:func:`tsfuzzy.gradients.check_gradient`).
@@ -91,8 +94,9 @@ class SectorModel:
         ``B(z) = B_0 + sum_j z_j B_j``.
     identity : str
         How ``A(z(x)) x + B(z(x)) u`` is known to be the plant: ``"proven: ..."`` (a
-        symbolic proof, :mod:`tsfuzzy.equations`) or why it is not (callables: the
-        plant's equations are not known to this model).
+        symbolic proof, :mod:`tsfuzzy.equations`), ``"by construction: ..."`` (no
+        separate field was given) or why it is not (callables: the plant's equations are
+        not known to this model).
     equations : PlantEquations or None
         The plant's equations the model was built from (:mod:`tsfuzzy.equations`), or
         None (callables).
@@ -655,7 +659,11 @@ def assemble_sector_model(A_coefficients: np.ndarray, B_coefficients: np.ndarray
 
     Examples
     --------
-    One premise ``z = x1^2`` in ``[0, 1]`` on ``|x| <= 1``, proven elsewhere:
+    The provenance strings are recorded as given, and
+    :func:`tsfuzzy.attraction.region_of_attraction` counts a bound as proven only when its
+    string starts with ``"proven"``: write that only for a bound you have proven, and
+    name the proof. One premise ``z = x1^2`` in ``[0, 1]`` on ``|x| <= 1``, a bound
+    given by hand:
 
     >>> import numpy as np
     >>> from tsfuzzy.sector import assemble_sector_model
@@ -665,9 +673,10 @@ def assemble_sector_model(A_coefficients: np.ndarray, B_coefficients: np.ndarray
     ...     [lambda x: np.asarray(x)[0] ** 2],
     ...     [lambda x: np.array([2 * np.asarray(x)[0], 0.0 * np.asarray(x)[0]])],
     ...     np.array([[-1.0, -1.0], [1.0, 1.0]]), np.array([[0.0, 1.0]]),
-    ...     ["proven: stated here"], None, None, "none")
-    >>> sm.model, sm.provenance
-    (TSModel(r=2, n=2, m=1, membership=yes, gradient=yes, region=yes), ('proven: stated here',))
+    ...     ["given: x1^2 increases with |x1|, so it lies in [0, 1] (by hand)"], None,
+    ...     None, "none")
+    >>> sm.model, sm.provenance[0][:6]
+    (TSModel(r=2, n=2, m=1, membership=yes, gradient=yes, region=yes), 'given:')
     """
     premises, gradients = tuple(premises), tuple(gradients)
     p = len(premises)

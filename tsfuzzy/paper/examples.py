@@ -21,8 +21,10 @@
   the paper: how often the derivative term of the control law helps).
 
 The three plants are written once, as equations (:mod:`tsfuzzy.equations`): their
-numeric functions, the premises' gradients, the identity of the model with the plant and
-the proven bounds of the premises and of ``zeta`` all come from those equations.
+numeric functions, the premises' gradients (``sympy.diff``), the identity of the model
+with the plant (proven by SymPy simplification) and the bounds of the premises and of
+``zeta`` (proven by interval arithmetic with branch and bound) all come from those
+equations.
 """
 
 from __future__ import annotations
@@ -342,7 +344,8 @@ def pendulum_equations() -> PlantEquations:
     Returns
     -------
     PlantEquations
-        With the identity proven.
+        With ``identity`` proven by SymPy, which simplifies the difference between
+        the field and ``A(z) x + B(z) u`` to 0 row by row.
 
     Examples
     --------
@@ -522,7 +525,8 @@ def ball_and_beam_equations() -> PlantEquations:
     Returns
     -------
     PlantEquations
-        With the identity proven.
+        With ``identity`` proven by SymPy, which simplifies the difference between
+        the field and ``A(z) x + B(z) u`` to 0 row by row.
 
     Examples
     --------
